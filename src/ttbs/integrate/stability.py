@@ -50,7 +50,7 @@ def free_vibration_case(base: Case | str | None, vehicle: bool, periods: float =
         raise ValueError("the stability check needs a layered track (2D or 3D)")
     if not case.has_bridge or isinstance(bridge, MatricesBridge) and bridge.damping_file:
         raise ValueError("the stability check needs a bridge damped by a Rayleigh rule")
-    mid = case.bridge_start + bridge.length / 2
+    mid = case.bridge_start + case.bridge_length / 2  # any bridge (a read one has no .length)
     if vehicle:
         veh = case.train.vehicles[0].model_dump(exclude_none=True)
         for key in ("primary_damping", "secondary_damping", "damping"):
