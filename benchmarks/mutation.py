@@ -145,7 +145,8 @@ MODULES: dict[str, tuple[str, list[str]]] = {
     "uts": ("src/ttbs/integrate/uts.py", [
         "tests/analytical/test_moving_force.py", "tests/core/test_integrators.py",
         "tests/core/test_uts_units.py", "tests/test_divergence.py"]),
-    "stability": ("src/ttbs/integrate/stability.py", ["tests/test_stability.py"]),
+    "stability": ("src/ttbs/integrate/stability.py", [
+        "tests/test_stability.py", "tests/core/test_stability_units.py"]),
     "stepper": ("src/ttbs/integrate/stepper.py", [
         "tests/core/test_fused_step.py", "tests/core/test_integrators.py", "tests/test_hertz.py",
         "tests/analytical/test_sprung_mass.py", "tests/core/test_contact_solve.py"]),
@@ -198,7 +199,7 @@ NEW_IN_13 = ("test_track_deck", "core/test_vehicles", "test_track_ends", "core/t
              "core/test_factor", "core/test_system", "core/test_contact_solve",
              "core/test_window_slaving", "core/test_substructure_files", "core/test_accel",
              "core/test_uts_units", "core/test_bridge_builders", "core/test_frame_tables",
-             "core/test_structure_build")
+             "core/test_structure_build", "core/test_stability_units")
 BEFORE = {name: [t for t in tests if not any(n in t for n in NEW_IN_13)]
           for name, (_, tests) in MODULES.items()}
 # slow tests left out of every selection (each over 5 s; the modules' fast tests cover them)
