@@ -147,6 +147,8 @@ MODULES: dict[str, tuple[str, list[str]]] = {
         "tests/core/test_uts_units.py", "tests/test_divergence.py"]),
     "stability": ("src/ttbs/integrate/stability.py", [
         "tests/test_stability.py", "tests/core/test_stability_units.py"]),
+    # the integrator on the moving track window (the window itself: "window")
+    "iwindow": ("src/ttbs/integrate/window.py", ["tests/test_window.py"]),
     "stepper": ("src/ttbs/integrate/stepper.py", [
         "tests/core/test_fused_step.py", "tests/core/test_integrators.py", "tests/test_hertz.py",
         "tests/analytical/test_sprung_mass.py", "tests/core/test_contact_solve.py"]),

@@ -75,7 +75,10 @@ def test_the_free_vibration_case_of_the_default_case_with_a_car() -> None:
 
 def test_the_free_vibration_case_without_a_train_and_its_periods() -> None:
     """``vehicle = False``: one unit moving force that never reaches the structure (its head
-    a million metres back), so the structure vibrates alone; ``periods`` sets ``t_end``."""
+    a million metres back), so the structure vibrates alone; ``periods`` sets ``t_end``
+    (20 periods by default)."""
+    default = free_vibration_case(None, vehicle=False)
+    assert default.solver.t_end * _f1(33900.0 + 1062.8 / 0.6) == pytest.approx(20.0, rel=1e-5)
     fv = free_vibration_case(load_case("default").with_updates(SMALL), vehicle=False,
                              periods=3)
     (mf,) = fv.train.vehicles
@@ -201,6 +204,7 @@ class _Prescribed:
 
     def run(self, initial, observer) -> None:  # noqa: ANN001
         u_s, _, _ = S.undamped_start(self.system)
+        self.initial = initial
         for k, lam in enumerate(self.LAMS):
             with np.errstate(invalid="ignore"):  # inf times the start's zero velocity
                 state = State(u_s + lam * (initial.u - u_s), lam * initial.v, lam * initial.a)
@@ -245,6 +249,11 @@ def test_the_drift_is_the_energy_over_its_start(prescribed, bare) -> None:
     (u,) = UTS.made
     assert u.unit == "step" and u.rec.dtype == np.int64 and u.rec.size == 0
     assert not MTS.made
+    # the start handed to the run: the seeded sample of the given amplitude about u_s
+    energy_drift(bare, "uts", seed=5, amplitude=3e-6)
+    u_s, _, _ = S.undamped_start(UTS.made[-1].system)
+    expect = 3e-6 * np.random.default_rng(5).standard_normal(u_s.size)
+    assert np.allclose(UTS.made[-1].initial.u - u_s, expect, rtol=1e-12, atol=1e-20)
 
 
 def test_uts_samples_every_ratio_steps_and_mts_every_window(prescribed, bare) -> None:
