@@ -147,6 +147,10 @@ MODULES: dict[str, tuple[str, list[str]]] = {
         "tests/core/test_uts_units.py", "tests/test_divergence.py"]),
     "stability": ("src/ttbs/integrate/stability.py", [
         "tests/test_stability.py", "tests/core/test_stability_units.py"]),
+    # the run loop, the history, checkpoints
+    "base": ("src/ttbs/integrate/base.py", [
+        "tests/core/test_integrators.py", "tests/test_stream.py", "tests/core/test_uts_units.py",
+        "tests/core/test_run_loop.py"]),
     # the integrator on the moving track window (the window itself: "window")
     "iwindow": ("src/ttbs/integrate/window.py", ["tests/test_window.py"]),
     "stepper": ("src/ttbs/integrate/stepper.py", [
@@ -201,7 +205,8 @@ NEW_IN_13 = ("test_track_deck", "core/test_vehicles", "test_track_ends", "core/t
              "core/test_factor", "core/test_system", "core/test_contact_solve",
              "core/test_window_slaving", "core/test_substructure_files", "core/test_accel",
              "core/test_uts_units", "core/test_bridge_builders", "core/test_frame_tables",
-             "core/test_structure_build", "core/test_stability_units")
+             "core/test_structure_build", "core/test_stability_units",
+             "core/test_run_loop")
 BEFORE = {name: [t for t in tests if not any(n in t for n in NEW_IN_13)]
           for name, (_, tests) in MODULES.items()}
 # slow tests left out of every selection (each over 5 s; the modules' fast tests cover them)
