@@ -151,6 +151,10 @@ MODULES: dict[str, tuple[str, list[str]]] = {
     "base": ("src/ttbs/integrate/base.py", [
         "tests/core/test_integrators.py", "tests/test_stream.py", "tests/core/test_uts_units.py",
         "tests/core/test_run_loop.py"]),
+    # the seed's MTS (partitions, interface loads, windows in Python and compiled)
+    "mts": ("src/ttbs/integrate/mts.py", [
+        "tests/test_mts.py", "tests/core/test_fused_step.py", "tests/core/test_integrators.py",
+        "tests/test_window.py::test_mts_on_the_window"]),
     # the integrator on the moving track window (the window itself: "window")
     "iwindow": ("src/ttbs/integrate/window.py", ["tests/test_window.py"]),
     "stepper": ("src/ttbs/integrate/stepper.py", [
