@@ -155,6 +155,9 @@ MODULES: dict[str, tuple[str, list[str]]] = {
     "mts": ("src/ttbs/integrate/mts.py", [
         "tests/test_mts.py", "tests/core/test_fused_step.py", "tests/core/test_integrators.py",
         "tests/test_window.py::test_mts_on_the_window"]),
+    # the dual couplings (GC, PH, conserving)
+    "gc": ("src/ttbs/integrate/gc.py", [
+        "tests/test_gc_ph.py", "tests/core/test_integrators.py"]),
     # the integrator on the moving track window (the window itself: "window")
     "iwindow": ("src/ttbs/integrate/window.py", ["tests/test_window.py"]),
     "stepper": ("src/ttbs/integrate/stepper.py", [
