@@ -129,7 +129,7 @@ MODULES: dict[str, tuple[str, list[str]]] = {
     "contact2": ("src/ttbs/integrate/contact.py", [
         "tests/analytical/test_sprung_mass.py", "tests/core/test_integrators.py",
         "tests/test_hertz.py", "tests/core/test_fused_step.py",
-        "tests/core/test_contact_solve.py"]),
+        "tests/core/test_contact_solve.py", "tests/core/test_green_capacity.py"]),
     "window": ("src/ttbs/model/window.py", [
         "tests/test_window.py::test_windowed_matrices_are_the_galerkin_projection",
         "tests/test_window.py::test_window_over_the_whole_track_equals_the_full_track",
@@ -213,7 +213,7 @@ NEW_IN_13 = ("test_track_deck", "core/test_vehicles", "test_track_ends", "core/t
              "core/test_window_slaving", "core/test_substructure_files", "core/test_accel",
              "core/test_uts_units", "core/test_bridge_builders", "core/test_frame_tables",
              "core/test_structure_build", "core/test_stability_units",
-             "core/test_run_loop")
+             "core/test_run_loop", "core/test_green_capacity")
 BEFORE = {name: [t for t in tests if not any(n in t for n in NEW_IN_13)]
           for name, (_, tests) in MODULES.items()}
 # slow tests left out of every selection (each over 5 s; the modules' fast tests cover them)
