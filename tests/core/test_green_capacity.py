@@ -1,4 +1,5 @@
-"""The Green cache's size on real models (``MovingContact._capacity``), from the mesh by hand.
+"""The Green cache's size on real models (``MovingContact._capacity``), from the mesh by hand,
+and a light contact dashpot kept.
 
 The cache holds a column of the inverse for every rail DOF between the first and the last
 wheel and 10 m more, so that a column solved for the leading wheel serves each wheel that
@@ -62,3 +63,32 @@ def test_the_cache_of_two_rails_counts_each_rail_line() -> None:
     _, free = _contact(load_case(base))
     assert len(free.lines) == 1 and (free.w, free.nc) == (8, 4)
     assert free.cache.capacity == math.ceil(2 * 346 / 52.0 * (SPREAD + 10.0)) + 10 * 4 + 8
+
+
+def test_a_light_dashpot_is_a_dashpot() -> None:
+    """Contacts whose dashpots are all under 1 N s/m (0.5 and 0.25) still have them: the
+    step's forces obey ``P = k delta + c rate`` with those ``c`` (the toy system of
+    ``test_contact_solve.py``; the dashpot's part is about a third of ``P`` here, the law
+    holds to 1e-12). Catches a damper test ``c > 1`` for ``c > 0``."""
+    from dataclasses import replace
+
+    from tests.core.test_contact_solve import A1, HEAD, KB, OFF, V, _laws, _state, _step_system
+    from ttbs.fem.factor import SPDFactor
+    from ttbs.integrate.contact import MovingContact
+
+    sub, S0 = _step_system()
+    c = np.array([0.5, 0.25])
+    sub = replace(sub, contacts=replace(sub.contacts, c=c))
+    mc = MovingContact(sub, SPDFactor(S0), A1, S0)
+    assert mc.has_damper
+    t = 0.1
+    mc.prepare(np.array([t]))
+    mc.select(0)
+    u0, pv, b = _state()
+    du, P = mc.solve(b, u0, pv)
+    u1, v1 = u0 + du, pv + A1 * du
+    x = HEAD - np.array([OFF, 0.0]) + V * t
+    delta, rate, _ = _laws(sub, x, u1, v1)
+    k = np.array([KB, 7.0])
+    np.testing.assert_allclose(P, k * delta + c * rate, rtol=1e-12)
+    assert np.abs(c * rate).max() > 0.1 * np.abs(P).max()
