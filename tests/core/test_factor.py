@@ -202,3 +202,29 @@ def test_an_entry_stored_twice_is_summed_on_the_banded_path() -> None:
     f = SPDFactor(A)
     assert f.kind == "band"
     np.testing.assert_array_equal(f.solve(np.array([4.0, 4.0])), [1.0, 1.0])
+
+
+def _grid(nx: int, ny: int) -> sp.csr_matrix:
+    """The 5-point Laplacian of an ``nx x ny`` grid, shifted by 0.01 (SPD)."""
+    def T(n: int) -> sp.spmatrix:
+        return sp.diags([-np.ones(n - 1), 2 * np.ones(n), -np.ones(n - 1)], [-1, 0, 1])
+    return sp.csr_matrix(sp.kron(sp.identity(ny), T(nx)) + sp.kron(T(ny), sp.identity(nx))
+                         + 0.01 * sp.identity(nx * ny))
+
+
+@pytest.mark.parametrize(("nx", "kind"), [(14, "band"), (15, "superlu")])
+def test_the_band_or_sparse_choice_at_its_margin(nx: int, kind: str) -> None:
+    """The rule of the module: the sparse factor is kept when its solve reads fewer entries
+    than the band stores, ``(band + 1) n``. A 14 x 20 grid (band 14: 4200 stored) has a
+    sparse solve of 4284 reads: the band; a 15 x 20 grid (band 15: 4800) one of 4660: the
+    sparse factor. Each within 2 % of the margin, so that a rule of ``(band + 2) n`` or
+    ``band n`` chooses the other. Exact (the counts measured with SciPy 1.17's SuperLU)."""
+    A = _grid(nx, 20)
+    n = A.shape[0]
+    trial = SPDFactor(A, max_band=-1, backend="superlu")
+    stored = (nx + 1) * n  # reverse Cuthill-McKee's band of a grid: its narrow side
+    assert trial.solve_entries == {14: 4284, 15: 4660}[nx]
+    assert (trial.solve_entries < stored) == (kind == "superlu")
+    assert abs(trial.solve_entries - stored) < 0.03 * stored
+    f = SPDFactor(A)
+    assert f.kind == kind and (kind == "superlu" or f.bandwidth == nx)
