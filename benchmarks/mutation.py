@@ -173,7 +173,7 @@ MODULES: dict[str, tuple[str, list[str]]] = {
         "tests/core/test_3d.py::test_elastic_bearings_settle_by_the_load_over_their_stiffness",
         "tests/core/test_3d.py::test_eccentric_moving_force_twists_the_girder_as_the_torsional_"
         "series",
-        "tests/core/test_bridge_builders.py"]),
+        "tests/core/test_bridge_builders.py", "tests/core/test_frame_ernst.py"]),
     # the rest of structure.py (layered_track: "structure" above)
     "structure2": ("src/ttbs/model/structure.py", [
         "tests/analytical/test_track_deck.py", "tests/analytical/test_winkler.py",
@@ -183,7 +183,7 @@ MODULES: dict[str, tuple[str, list[str]]] = {
         "series",
         "tests/core/test_3d.py::test_constant_cross_level_keeps_the_vehicle_in_equilibrium",
         "tests/core/test_substructures.py::test_twist_probe_on_a_modal_3d_bridge",
-        "tests/core/test_structure_build.py"]),
+        "tests/core/test_structure_build.py", "tests/core/test_track_lumps.py"]),
     "bridges3d": ("src/ttbs/model/bridges3d.py", [
         "tests/core/test_bridges3d.py",
         "tests/core/test_substructures.py::test_twist_probe_on_a_modal_3d_bridge",
@@ -213,7 +213,8 @@ NEW_IN_13 = ("test_track_deck", "core/test_vehicles", "test_track_ends", "core/t
              "core/test_window_slaving", "core/test_substructure_files", "core/test_accel",
              "core/test_uts_units", "core/test_bridge_builders", "core/test_frame_tables",
              "core/test_structure_build", "core/test_stability_units",
-             "core/test_run_loop", "core/test_green_capacity")
+             "core/test_run_loop", "core/test_green_capacity", "core/test_track_lumps",
+             "core/test_frame_ernst")
 BEFORE = {name: [t for t in tests if not any(n in t for n in NEW_IN_13)]
           for name, (_, tests) in MODULES.items()}
 # slow tests left out of every selection (each over 5 s; the modules' fast tests cover them)
