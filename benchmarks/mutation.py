@@ -173,7 +173,8 @@ MODULES: dict[str, tuple[str, list[str]]] = {
         "tests/core/test_3d.py::test_elastic_bearings_settle_by_the_load_over_their_stiffness",
         "tests/core/test_3d.py::test_eccentric_moving_force_twists_the_girder_as_the_torsional_"
         "series",
-        "tests/core/test_bridge_builders.py", "tests/core/test_frame_ernst.py"]),
+        "tests/core/test_bridge_builders.py", "tests/core/test_frame_ernst.py",
+        "tests/core/test_bridge_mass_checks.py"]),
     # the rest of structure.py (layered_track: "structure" above)
     "structure2": ("src/ttbs/model/structure.py", [
         "tests/analytical/test_track_deck.py", "tests/analytical/test_winkler.py",
@@ -214,7 +215,7 @@ NEW_IN_13 = ("test_track_deck", "core/test_vehicles", "test_track_ends", "core/t
              "core/test_uts_units", "core/test_bridge_builders", "core/test_frame_tables",
              "core/test_structure_build", "core/test_stability_units",
              "core/test_run_loop", "core/test_green_capacity", "core/test_track_lumps",
-             "core/test_frame_ernst")
+             "core/test_frame_ernst", "core/test_bridge_mass_checks")
 BEFORE = {name: [t for t in tests if not any(n in t for n in NEW_IN_13)]
           for name, (_, tests) in MODULES.items()}
 # slow tests left out of every selection (each over 5 s; the modules' fast tests cover them)
