@@ -123,3 +123,25 @@ def test_on_two_rails_each_rail_takes_half_of_each_axle(roll) -> None:
                 exp[node[0]] -= p / 2
         assert np.abs(moving_force_load(sub, t) - exp).max() <= 1e-9 * max(LOADS), (roll, t)
         assert np.abs(_from_stencils(stencils, i, system.n) - exp).max() <= 1e-9 * max(LOADS)
+
+
+def test_an_axle_on_dof_zero_of_a_track_without_a_bridge() -> None:
+    """Track alone (no bridge): DOF 0 is the rail's, the vertical DOF of the node at 0.3 m
+    (the node at x = 0 is held). The first axle standing there puts its whole load on DOF 0,
+    at the start and through the stencils (the others still off the track). Catches a ground
+    test ``dofs <= 0`` for ``dofs < 0``, which no model with a bridge (DOF 0 the bridge's)
+    can tell. Exact."""
+    case = load_case("default").with_updates({
+        "bridge": {"model": "none"}, "output.probes": [{"name": "r", "x": 40.0, "on": "rail"}],
+        "train.vehicles": [{"type": "moving-force", "length": 10.0, "axles": [
+            {"offset": o, "load": p} for o, p in zip(OFFSETS, LOADS, strict=True)]}],
+        "train.head": 0.3, "irregularity.model": "none"})
+    system = build_system(case)
+    sub = system.whole()
+    st = system.structure
+    assert st.dof_kind[0] == KIND_INDEX["uz"] and abs(st.dof_x[0] - 0.3) < 1e-12
+    expect = np.zeros(system.n)
+    expect[0] = -LOADS[0]
+    np.testing.assert_array_equal(moving_force_load(sub, 0.0), expect)
+    got = _from_stencils(moving_force_stencils(sub, np.array([0.0])), 0, system.n)
+    np.testing.assert_allclose(got, expect, rtol=0, atol=1e-9 * LOADS[0])
