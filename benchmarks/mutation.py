@@ -159,7 +159,8 @@ MODULES: dict[str, tuple[str, list[str]]] = {
     "gc": ("src/ttbs/integrate/gc.py", [
         "tests/test_gc_ph.py", "tests/core/test_integrators.py"]),
     # the integrator on the moving track window (the window itself: "window")
-    "iwindow": ("src/ttbs/integrate/window.py", ["tests/test_window.py"]),
+    "iwindow": ("src/ttbs/integrate/window.py", [
+        "tests/test_window.py", "tests/core/test_window_integrator.py"]),
     "stepper": ("src/ttbs/integrate/stepper.py", [
         "tests/core/test_fused_step.py", "tests/core/test_integrators.py", "tests/test_hertz.py",
         "tests/analytical/test_sprung_mass.py", "tests/core/test_contact_solve.py"]),
@@ -215,7 +216,8 @@ NEW_IN_13 = ("test_track_deck", "core/test_vehicles", "test_track_ends", "core/t
              "core/test_uts_units", "core/test_bridge_builders", "core/test_frame_tables",
              "core/test_structure_build", "core/test_stability_units",
              "core/test_run_loop", "core/test_green_capacity", "core/test_track_lumps",
-             "core/test_frame_ernst", "core/test_bridge_mass_checks")
+             "core/test_frame_ernst", "core/test_bridge_mass_checks",
+             "core/test_window_integrator")
 BEFORE = {name: [t for t in tests if not any(n in t for n in NEW_IN_13)]
           for name, (_, tests) in MODULES.items()}
 # slow tests left out of every selection (each over 5 s; the modules' fast tests cover them)
