@@ -158,6 +158,11 @@ MODULES: dict[str, tuple[str, list[str]]] = {
     # the dual couplings (GC, PH, conserving)
     "gc": ("src/ttbs/integrate/gc.py", [
         "tests/test_gc_ph.py", "tests/core/test_integrators.py"]),
+    # the compiled kernels, mutated as Python (COMPILED: their @njit lines removed in the
+    # scratch copy, numba's JIT off for the whole run): slow, the tests run at Python speed
+    "kernels": ("src/ttbs/integrate/kernels.py", [
+        "tests/core/test_fused_step.py", "tests/core/test_contact_solve.py"]),
+    "ldl": ("src/ttbs/fem/ldl.py", ["tests/core/test_factor.py", "tests/test_solvers.py"]),
     # the integrator on the moving track window (the window itself: "window")
     "iwindow": ("src/ttbs/integrate/window.py", [
         "tests/test_window.py", "tests/core/test_window_integrator.py"]),
@@ -192,6 +197,10 @@ MODULES: dict[str, tuple[str, list[str]]] = {
         "tests/core/test_substructures.py::test_a_mechanism_is_a_case_error",
         "tests/core/test_frame_tables.py"]),
 }
+# modules whose functions are numba-compiled: mutmut skips decorated functions, so the scratch
+# copy drops their ``@njit(...)`` lines and the run sets NUMBA_DISABLE_JIT=1 (every other
+# compiled function is then Python too, and may call them)
+COMPILED = {"kernels", "ldl"}
 # the functions mutated, where not the whole file (mutmut's mutant-name patterns): the budget
 # of one core and about an hour for all modules, before and after
 FUNCTIONS: dict[str, list[str]] = {
@@ -262,11 +271,16 @@ def prepare(source: Path, work: Path, module: str, before: bool,
         f"pytest_add_cli_args = {_toml_list(args)}\n"
     )
     (work / "pyproject.toml").write_text(cfg)
+    if module in COMPILED:
+        target = work / path
+        target.write_text(re.sub(r"(?m)^[ \t]*@njit\b.*\n", "", target.read_text()))
 
 
-def run(work: Path, log: Path, names: list[str]) -> float:
+def run(work: Path, log: Path, names: list[str], compiled: bool = False) -> float:
     env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
            "MKL_NUM_THREADS": "1", "MPLBACKEND": "Agg", "PYTHONDONTWRITEBYTECODE": "1"}
+    if compiled:
+        env["NUMBA_DISABLE_JIT"] = "1"
     env.pop("PYTHONPATH", None)
     t0 = time.perf_counter()
     with log.open("w") as f:
@@ -318,7 +332,7 @@ def main() -> None:
         prepare(args.source.resolve(), work, module, args.before,
                 args.tests.split(",") if args.tests else None)
         names = (args.functions.split(",") if args.functions else FUNCTIONS.get(module, []))
-        wall = run(work, args.out / f"{module}.log", names)
+        wall = run(work, args.out / f"{module}.log", names, module in COMPILED)
         c = collect(work, module, args.out, names)
         total = sum(c.values())
         killed = c.get("killed", 0) + c.get("timeout", 0)
