@@ -58,8 +58,12 @@ def test_the_ground_and_a_track_dof_left_behind_record_zero(method) -> None:
     assert abs(st.dof_x[nb] - 0.3) < 1e-12
     uz = rail[st.dof_kind[rail] == KIND_INDEX["uz"]]
     over = int(uz[np.argmin(np.abs(st.dof_x[uz] - 40.2))])
-    integ = make_integrator(system, np.array([-1, nb, over], dtype=np.int64))
+    rec = np.array([-1, nb, over], dtype=np.int64)
+    integ = make_integrator(system, rec)
     hist = integ.run()
+    # the deck DOFs recorded for the slaved track are dropped at the end
+    assert hist.u.shape[1] == hist.v.shape[1] == hist.a.shape[1] == 3
+    assert np.array_equal(hist.rec_dofs, rec)
     assert np.all(hist.u[:, 0] == 0.0) and np.all(hist.a[:, 0] == 0.0)
     t = hist.time
     # the window's lower end passes x = 0.3 m once the last wheel is 10 m beyond it
@@ -108,3 +112,65 @@ def test_the_work_of_every_window_is_counted(coupling) -> None:
     else:
         assert passes.max() > 1
     assert set(hist.factors) == {"_fine", "_coarse"}
+
+
+def test_a_window_over_uniform_track_keeps_fs_factorization() -> None:
+    """MTS (staggered) on six spans with the coach on the deck from the start, the window
+    shifted by 6 m (ten bays): every move finds F's matrices the same (uniform track on the
+    deck) and keeps its factorization (8 of 8), so F is factorized once and C once a window:
+    ``1 + 9`` factorizations; the work of the kept F is counted once (two solves a fine step
+    plus its Green columns), not once a window that shared it. Exact counts."""
+    case = _case(**{"bridge.spans": [32.0] * 6, "train.head": 80.0, "solver.method": "mts",
+                    "solver.ratio": 2, "solver.coupling": "staggered",
+                    "track.window": {**WINDOW, "shift": 6.0}})
+    c = make_integrator(build_system(case), np.zeros(0, dtype=np.int64)).run().counters
+    assert c["window_moves"] == 8 and c["window_kept"] == 8
+    assert c["factorizations"] == 1 + (c["window_moves"] + 1)
+    assert c["contact_solves"] == 1200 and c["solves_coarse"] == 600
+    assert c["solves_fine"] == 2 * c["contact_solves"] + c["green_columns"]
+
+
+def test_the_window_moves_when_and_only_when_it_must() -> None:
+    """Before each unit the window is moved if, at the unit's end, it would no longer hold
+    ``ahead`` metres in front of the first axle: after every unit it holds them, and every
+    move was needed (the window before it would not have held them at that unit's end). A
+    window longer than the track never moves, and its one factorization is counted once."""
+    from ttbs.integrate.uts import UTSIntegrator
+    from ttbs.integrate.window import WindowIntegrator
+
+    system = build_system(_case())
+
+    class Watched(WindowIntegrator):
+        moved: list[tuple[int, float]] = []
+        held: list[float] = []
+
+        def _move(self, k, hist) -> None:  # noqa: ANN001
+            self.moved.append((k, self.current.hi))
+            super()._move(k, hist)
+
+        def advance(self, k, hist):  # noqa: ANN001, ANN201
+            out = super().advance(k, hist)
+            t = (k + 1) * self.unit
+            if self.current.hi < self.win.full.structure.end - 1e-9:
+                self.held.append(self.current.hi - (self.win.head_x(t) + WINDOW["ahead"]))
+            return out
+
+    w = Watched(system, np.zeros(0, dtype=np.int64), UTSIntegrator)
+    w.run()
+    assert len(w.moved) == 9 and min(w.held) >= -1e-9
+    for k, hi_before in w.moved:
+        assert w.win.head_x((k + 1) * w.unit) + WINDOW["ahead"] > hi_before
+    whole = _case(**{"track.window": {"ahead": 400.0, "behind": 400.0}})
+    c = make_integrator(build_system(whole), np.zeros(0, dtype=np.int64)).run().counters
+    assert c["window_moves"] == 0 and c["factorizations"] == 1
+
+
+def test_the_window_hands_its_check_the_time() -> None:
+    """``check(t)`` is the inner integrator's, with the same ``t`` (its divergence message
+    names the time), and ``factor_info`` is the inner one's."""
+    integ = make_integrator(build_system(_case()), np.zeros(0, dtype=np.int64))
+    seen = []
+    integ.inner.check = seen.append
+    integ.check(0.25)
+    assert seen == [0.25]
+    assert integ.factor_info() == integ.inner.factor_info() and "" in integ.factor_info()
