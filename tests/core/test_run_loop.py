@@ -205,22 +205,24 @@ class Tape:
         self.blocks.append((row0, u.copy(), P.copy()))
 
 
-def test_a_streamed_run_hands_every_row_once_in_order(system, monkeypatch) -> None:
+@pytest.mark.parametrize("n_rows", [20, 19])
+def test_a_streamed_run_hands_every_row_once_in_order(system, monkeypatch, n_rows) -> None:
     """Streamed with blocks of ``4 // 3 * 3 + 1 = 4`` rows (``BLOCK_ROWS`` set to 4): the
     first block is rows 0 to 3 (the initial state and unit 0), then a unit's three rows a
-    block (each flushed when the next unit would overflow it), the last two rows at the end;
-    they join without gap or overlap, and equal the history held whole."""
+    block (each flushed when the next unit would overflow it), the last rows at the end (two
+    of 21 rows, or one alone of 20); they join without gap or overlap, and equal the history
+    held whole."""
     import ttbs.recorder
 
-    ref = Known(system, REC).run()
+    ref = Known(system, REC, n_rows=n_rows).run()
     monkeypatch.setattr(ttbs.recorder, "BLOCK_ROWS", 4)
     tape = Tape()
-    hist = Known(system, REC).run(stream=tape)
+    hist = Known(system, REC, n_rows=n_rows).run(stream=tape)
     assert hist.streaming and len(hist.u.buf) == 4
     starts = [b[0] for b in tape.blocks]
     assert starts == [0, 4, 7, 10, 13, 16, 19]
     ends = [b[0] + len(b[1]) for b in tape.blocks]
-    assert ends[:-1] == starts[1:] and ends[-1] == 21
+    assert ends[:-1] == starts[1:] and ends[-1] == n_rows + 1
     assert np.array_equal(np.concatenate([b[1] for b in tape.blocks]), ref.u)
     assert np.array_equal(np.concatenate([b[2] for b in tape.blocks]), ref.P)
 
