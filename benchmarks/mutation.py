@@ -147,9 +147,10 @@ MODULES: dict[str, tuple[str, list[str]]] = {
         "tests/core/test_uts_units.py", "tests/test_divergence.py"]),
     "stability": ("src/ttbs/integrate/stability.py", [
         "tests/test_stability.py", "tests/core/test_stability_units.py"]),
-    # the run loop, the history, checkpoints
+    # the run loop, the history, checkpoints (not tests/test_stream.py: under mutmut's forked
+    # workers its runs hang at no CPU, equivalent mutants too; test_run_loop streams without it)
     "base": ("src/ttbs/integrate/base.py", [
-        "tests/core/test_integrators.py", "tests/test_stream.py", "tests/core/test_uts_units.py",
+        "tests/core/test_integrators.py", "tests/core/test_uts_units.py",
         "tests/core/test_run_loop.py"]),
     # the seed's MTS (partitions, interface loads, windows in Python and compiled)
     "mts": ("src/ttbs/integrate/mts.py", [
