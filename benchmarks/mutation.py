@@ -155,7 +155,7 @@ MODULES: dict[str, tuple[str, list[str]]] = {
     # the seed's MTS (partitions, interface loads, windows in Python and compiled)
     "mts": ("src/ttbs/integrate/mts.py", [
         "tests/test_mts.py", "tests/core/test_fused_step.py", "tests/core/test_integrators.py",
-        "tests/test_window.py::test_mts_on_the_window"]),
+        "tests/test_window.py::test_mts_on_the_window", "tests/core/test_mts_units.py"]),
     # the dual couplings (GC, PH, conserving)
     "gc": ("src/ttbs/integrate/gc.py", [
         "tests/test_gc_ph.py", "tests/core/test_integrators.py"]),
@@ -227,7 +227,7 @@ NEW_IN_13 = ("test_track_deck", "core/test_vehicles", "test_track_ends", "core/t
              "core/test_structure_build", "core/test_stability_units",
              "core/test_run_loop", "core/test_green_capacity", "core/test_track_lumps",
              "core/test_frame_ernst", "core/test_bridge_mass_checks",
-             "core/test_window_integrator")
+             "core/test_window_integrator", "core/test_mts_units")
 BEFORE = {name: [t for t in tests if not any(n in t for n in NEW_IN_13)]
           for name, (_, tests) in MODULES.items()}
 # slow tests left out of every selection (each over 5 s; the modules' fast tests cover them)

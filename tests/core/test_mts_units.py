@@ -1,0 +1,170 @@
+"""MTS's parts (``ttbs.integrate.mts``) against answers computed here: the interface loads
+of the predicted and the interpolated motion of C against the motion itself (a constant
+acceleration and a cubic, which the predictor and the Hermite interpolation reproduce
+exactly), the windows a unit (``single_windows``) changing no step, and a run saved and resumed
+in the middle of a block of geometry to the last bit, for both couplings."""
+
+import copy
+
+import numpy as np
+import pytest
+
+from ttbs.case import load_case
+from ttbs.integrate.mts import MTSIntegrator, _hermite
+from ttbs.integrate.stepper import State
+from ttbs.model.system import build_system
+
+SMALL = {"bridge.spans": [32.0], "track.approach": [10.0, 10.0],
+         "train.vehicles": [{"type": "ice3-coach", "count": 1}], "train.head": 20.0,
+         "solver.t_end": 0.11, "irregularity.model": "none", "output.every": 1,
+         "solver.method": "mts", "solver.ratio": 4}
+
+
+def _system(**extra):  # noqa: ANN003, ANN202
+    return build_system(load_case("default").with_updates({**SMALL, **extra}))
+
+
+COUPLINGS = [{"solver.coupling": "staggered"}, {"solver.coupling": "iterated"},
+             {"solver.coupling": "staggered", "solver.transfer": "average"}]
+
+
+@pytest.fixture(scope="module", params=COUPLINGS, ids=["staggered", "iterated", "average"])
+def system(request):
+    return _system(**request.param)
+
+
+def _motion(n: int, seed: int):
+    """C's motion ``u(t) = p0 + p1 t + p2 t^2 + p3 t^3`` (random coefficients) and its rate."""
+    p = np.random.default_rng(seed).standard_normal((4, n)) * np.array([1e-3, 1e-2, 1e-1, 1.0])[
+        :, None]
+
+    def u(t):  # noqa: ANN001, ANN202
+        return p[0] + p[1] * t + p[2] * t**2 + p[3] * t**3
+
+    def v(t):  # noqa: ANN001, ANN202
+        return p[1] + 2 * p[2] * t + 3 * p[3] * t**2
+
+    def a(t):  # noqa: ANN001, ANN202
+        return 2 * p[2] + 6 * p[3] * t
+
+    return u, v, a
+
+
+def _direct(integ, u, v, times):  # noqa: ANN001, ANN202
+    """``-(K_FC u(t) + C_FC v(t))`` at each time, written out (rows: the times)."""
+    p = integ.part
+    return np.array([-(p.K_FC @ u(t) + p.C_FC @ v(t)) for t in times])
+
+
+def test_the_interface_loads_reproduce_the_motion_they_interpolate() -> None:
+    """F's load over a window from C's motion: the constant-acceleration predictor is exact
+    for a motion of constant acceleration (``u + v t + a t^2 / 2``), the linear one for a
+    motion of constant velocity, and the cubic Hermite interpolation between C's two states
+    is exact for a cubic; each against ``-(K_FC u(t_j) + C_FC v(t_j))`` at the fine instants
+    ``t_j = j dt``, ``j = 1..m``. Measured: 1e-16 of the load."""
+    for predictor in ("constant-acceleration", "linear"):
+        integ = MTSIntegrator(_system(**{"solver.predictor": predictor}),
+                              np.zeros(0, dtype=np.int64))
+        nc = len(integ.part.C)
+        m, dt, DT = integ.m, integ.dt, integ.DT
+        times = dt * np.arange(1, m + 1)
+        assert m == 4 and DT == pytest.approx(4 * dt)
+        u, v, a = _motion(nc, 1)
+        if predictor == "constant-acceleration":
+            c0 = State(u(0.0), v(0.0), a(0.0))
+
+            def uq(t, c0=c0):  # noqa: ANN001, ANN202
+                return c0.u + c0.v * t + 0.5 * c0.a * t * t
+
+            def vq(t, c0=c0):  # noqa: ANN001, ANN202
+                return c0.v + c0.a * t
+        else:
+            c0 = State(u(0.0), v(0.0), a(0.0))
+
+            def uq(t, c0=c0):  # noqa: ANN001, ANN202
+                return c0.u + c0.v * t
+
+            def vq(t, c0=c0):  # noqa: ANN001, ANN202
+                return c0.v
+        got = integ._load_predicted(c0)
+        rows = _direct(integ, uq, vq, times)
+        np.testing.assert_allclose(got, rows, rtol=0, atol=1e-12 * np.abs(rows).max())
+        assert np.abs(rows).max() > 0.0
+    # the Hermite interpolation of a cubic between its two end states is the cubic
+    c0, c1 = State(u(0.0), v(0.0), a(0.0)), State(u(DT), v(DT), a(DT))
+    got = integ._load_hermite(c0, c1)
+    rows = _direct(integ, u, v, times)
+    np.testing.assert_allclose(got, rows, rtol=0, atol=1e-12 * np.abs(rows).max())
+
+
+def test_the_hermite_basis() -> None:
+    """The cubic Hermite basis on [0, 1]: 1, 0, 0, 0 and 0, 0, 1, 0 at the ends, slopes 0, 1,
+    0, 0 and 0, 0, 0, 1 (per unit of tau); at tau = 1/2: 1/2, 1/8, 1/2, -1/8 and slopes -3/2,
+    -1/4, 3/2, -1/4. Exact."""
+    h, dh = _hermite(np.array([0.0, 0.5, 1.0]))
+    np.testing.assert_array_equal(np.array(h).T, [[1, 0, 0, 0], [0.5, 0.125, 0.5, -0.125],
+                                                  [0, 0, 1, 0]])
+    np.testing.assert_array_equal(np.array(dh).T, [[0, 1, 0, 0], [-1.5, -0.25, 1.5, -0.25],
+                                                   [0, 0, 0, 1]])
+
+
+def _run(system, **kw):  # noqa: ANN001, ANN003, ANN202
+    rec = np.arange(0, system.n, 7, dtype=np.int64)
+    integ = MTSIntegrator(system, rec)
+    if kw.pop("single", False):
+        integ.single_windows()
+    return integ, integ.run(**kw)
+
+
+def test_single_windows_change_no_step(system) -> None:
+    """A window a unit (``single_windows``: the observer of ``energy_drift`` sees every window)
+    against the run's own grouping (staggered: a group of windows a compiled call): the same
+    histories and passes to the last bit (0.45 s: 1125 windows of 4 steps); the unit then
+    covers ``m`` rows, and there are as many units as windows."""
+    longer = _system(**{"solver.coupling": system.case.solver.coupling,
+                        "solver.transfer": system.case.solver.transfer, "solver.t_end": 0.45})
+    g, ref = _run(longer)
+    s, one = _run(longer, single=True)
+    assert (s.group, s.n_units, s.rows_per_unit) == (1, s.n_windows, s.m)
+    # 1125 windows: a group of 4 (the power of two within a 200th of the run) when staggered
+    assert s.n_windows == 1125 and g.group == (4 if system.case.solver.coupling == "staggered"
+                                               else 1)
+    for x, y in ((ref.u, one.u), (ref.v, one.v), (ref.a, one.a), (ref.P, one.P),
+                 (ref.iterations, one.iterations)):
+        assert np.array_equal(x, y)
+
+
+class _Capture:
+    """A checkpoint that keeps a copy of the state saved before unit ``at``."""
+
+    every = 0.0
+
+    def __init__(self, at: int) -> None:
+        self.at, self.data = at, None
+
+    def save(self, data) -> None:  # noqa: ANN001
+        if data["next_unit"] == self.at:
+            self.data = copy.deepcopy(data)
+
+
+def test_a_resume_in_the_middle_of_a_block_changes_no_step(system) -> None:
+    """Saved before window 150 (step 600: in the second block of the fine steps' geometry,
+    which the resumed run computes again from its start), restored into a new integrator: the
+    same histories, passes and counters to the last bit as the run without a stop, and the
+    snapshot holds the interface loads and the unconverged count."""
+    _, ref = _run(system, single=True)
+    cap = _Capture(150)
+    _run(system, single=True, checkpoint=cap)
+    assert cap.data is not None
+    snap = cap.data["integ"]
+    assert {"sf", "sc", "q_start", "load_star", "iters", "unconverged", "fine",
+            "coarse"} <= set(snap)
+    assert snap["unconverged"] == 0 and (snap["iters"][:150] >= 1).all()
+    assert not snap["iters"][150:].any()
+    s = MTSIntegrator(system, np.arange(0, system.n, 7, dtype=np.int64))
+    s.single_windows()
+    h = s.run(resume=cap.data)
+    for x, y in ((h.u, ref.u), (h.v, ref.v), (h.a, ref.a), (h.P, ref.P),
+                 (h.iterations, ref.iterations)):
+        assert np.array_equal(x, y)
+    assert h.counters == ref.counters
