@@ -148,7 +148,11 @@ MODULES: dict[str, tuple[str, list[str]]] = {
     "stability": ("src/ttbs/integrate/stability.py", ["tests/test_stability.py"]),
     "stepper": ("src/ttbs/integrate/stepper.py", [
         "tests/core/test_fused_step.py", "tests/core/test_integrators.py", "tests/test_hertz.py",
-        "tests/analytical/test_sprung_mass.py", "tests/core/test_contact_solve.py"]),
+        "tests/analytical/test_sprung_mass.py", "tests/core/test_contact_solve.py",
+        "tests/core/test_uts_units.py",
+        "tests/test_window.py::test_a_window_run_resumes_from_a_checkpoint_to_the_same_results",
+        "tests/test_window.py::test_window_over_the_whole_track_equals_the_full_track",
+        "tests/core/test_stepper_units.py"]),
     "bridges": ("src/ttbs/model/bridges.py", [
         "tests/core/test_supports.py", "tests/core/test_bridges3d.py",
         "tests/test_track_bridge.py", "tests/test_track_mass.py",
@@ -198,7 +202,7 @@ NEW_IN_13 = ("test_track_deck", "core/test_vehicles", "test_track_ends", "core/t
              "core/test_factor", "core/test_system", "core/test_contact_solve",
              "core/test_window_slaving", "core/test_substructure_files", "core/test_accel",
              "core/test_uts_units", "core/test_bridge_builders", "core/test_frame_tables",
-             "core/test_structure_build")
+             "core/test_structure_build", "core/test_stepper_units")
 BEFORE = {name: [t for t in tests if not any(n in t for n in NEW_IN_13)]
           for name, (_, tests) in MODULES.items()}
 # slow tests left out of every selection (each over 5 s; the modules' fast tests cover them)
