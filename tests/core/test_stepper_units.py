@@ -133,8 +133,8 @@ def test_a_step_is_newmark_on_the_equation_of_motion(path) -> None:
     interface load), the first contact and the moving force each crossing onto the second
     element: every step satisfies the Newmark relations, the equation of motion with the
     moving force's load ``-P_f [1 - xi, xi]`` on its element's nodes and the contact laws
-    (module docstring), on both paths. Measured: 3e-15 of each residual's scale; bound 1e-11.
-    Catches: a predictor's coefficient, the update ``u + du``, ``pv + a1 du``, ``pa + a0
+    (module docstring), on both paths. Measured: 3e-14 of each residual's scale; bound
+    1e-11. Catches: a predictor's coefficient, the update ``u + du``, ``pv + a1 du``, ``pa + a0
     du``, the extra load or the moving force's load lost or taken at another step, the
     contacts' geometry not selected for the step."""
     sub = _sub()
@@ -157,7 +157,7 @@ def test_a_step_is_newmark_on_the_equation_of_motion(path) -> None:
 def test_steps_without_moving_forces_or_contacts(path) -> None:
     """Without moving forces the step is the equation of motion without their load; without
     contacts either (the bodies held by the structure's matrices alone), ``M a1 + C v1 + K u1
-    = F``, no force returned and one solve a step. Measured: 1e-15; bound 1e-11. Catches: the
+    = F``, no force returned and one solve a step. Measured: 5e-15; bound 1e-11. Catches: the
     load of moving forces that are not there, a contact selected where there is none, the
     solves counted wrong."""
     sub = _sub(forces=False)
@@ -191,10 +191,11 @@ def test_run_steps_records_the_rows_and_sums_the_interface_load(path) -> None:
     same last state and forces as ``step`` called 12 times (bit for bit), the rows by hand
     (the displacement, velocity, acceleration at the recorded DOFs, zero at the ground's
     -1, the displacement at ``wrec``, the forces), nothing outside rows 3 to 14, and ``q``
-    by hand with scipy's products. Measured: the rows and ``q`` equal to 1e-16 of their
-    scale (the compiled sums in another order); bound 1e-13. Catches: a step's load, a row
-    or a recorded DOF taken at another index, the rows' offset, the interface sum over the
-    wrong steps, with the wrong sign or with ``K`` and ``C`` swapped."""
+    by hand with scipy's products. Measured: the rows and ``q`` equal to the last bit on
+    both paths; bound 1e-13 (the compiled sums could be in another order). Catches: a
+    step's load, a row or a recorded DOF taken at another index, the rows' offset, the
+    interface sum over the wrong steps, with the wrong sign or with ``K`` and ``C``
+    swapped."""
     a, b = _stepper(), _stepper()
     a.prepare(_times())
     b.prepare(_times())
@@ -295,8 +296,10 @@ def test_a_rebound_stepper_steps_as_a_new_one_on_the_new_subsystem() -> None:
     """The window's reuse of F's factorization: a stepper that has run 20 steps on one
     subsystem, rebound to another of the same matrices (another head, constant load, rail
     profile and moving force), steps from a given state as a stepper made on the new one:
-    the same states and forces (to 1e-15 of their scale, the Green cache's columns already
-    there: measured bit for bit), and the new stepper's own check of the step passes.
+    the same states and forces (measured: bit for bit, the Green cache's columns of the same
+    matrix; bound 1e-15 of their scale), and each step satisfies the Newmark relations, the
+    equation of motion and the contact laws of the new subsystem (measured 1e-14; bound
+    1e-11).
     Catches: the subsystem, the contacts' subsystem or lines, or the constant load not
     taken from the new one."""
     old = _stepper()
@@ -418,7 +421,7 @@ def test_moving_forces_on_two_lines_add(path) -> None:
     """Two moving forces, each on its own line (the first on the line, the second on a line
     over the same nodes numbered the other way, as a rail of a two-rail track), the contacts
     on the first line and on the ground (the third): every step satisfies the equation of
-    motion with both forces' loads by hand, on both paths. Measured: 3e-15; bound 1e-11.
+    motion with both forces' loads by hand, on both paths. Measured: 2e-14; bound 1e-11.
     Catches: one line's load kept in place of the sum, or subtracted, or a line's stencils
     left out of the compiled call's."""
     base = _sub()
@@ -442,8 +445,8 @@ def test_moving_forces_on_two_lines_add(path) -> None:
 def test_a_moving_force_on_a_track_of_one_line(path) -> None:
     """Moving forces on a subsystem of one line and no contact (a moving-force model): every
     step satisfies ``M a1 + C v1 + K u1 = F - P_f [1 - xi, xi]`` on the force's element by
-    hand, on both paths. Measured: 2e-16; bound 1e-11. Catches: the forces taken for none
-    when there is one line (or one force)."""
+    hand, on both paths. Measured: 7e-14 of the inertia's scale; bound 1e-11. Catches: the
+    forces taken for none when there is one line (or one force)."""
     empty = ContactSet(np.zeros(0), np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0),
                        np.zeros(0), line=np.zeros(0, dtype=np.int64))
     base = _sub()
