@@ -465,3 +465,28 @@ def test_a_moving_force_on_a_track_of_one_line(path) -> None:
         lhs = sub.M @ s1.a + sub.C @ s1.v + sub.K @ s1.u
         assert np.abs(lhs - rhs).max() <= 1e-11 * np.abs(sub.M @ s1.a).max()
         s = s1
+
+
+def test_the_factor_takes_the_x_order_when_its_band_is_narrower() -> None:
+    """Eight structure DOFs along x (no vehicle, no line) whose stiffness couples DOF 2 to 4,
+    3 to 4 and 4, 5, 6 to each other: in the x order the farthest entry from the diagonal is
+    two places off (half bandwidth 2), reverse Cuthill-McKee's order is three (checked here
+    with scipy's): the stepper's factor is the band of the x order, ``(2 + 1) x 8`` entries.
+    Catches: the subsystem's order not given to the factor. Exact."""
+    from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+    pairs = [(2, 4), (3, 4), (4, 5), (4, 6), (5, 6)]
+    A = 10.0 * np.eye(8)
+    for i, j in pairs:
+        A[i, j] = A[j, i] = -1.0
+    K = sp.csr_matrix(A)
+    p = reverse_cuthill_mckee(K, symmetric_mode=True)
+    rc = K[p][:, p].tocoo()
+    assert np.max(np.abs(rc.row - rc.col)) == 3
+    empty = ContactSet(np.zeros(0), np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0),
+                       np.zeros(0), line=np.zeros(0, dtype=np.int64))
+    sub = Subsystem(n=8, M=sp.identity(8, format="csr"), C=sp.csr_matrix((8, 8)), K=K,
+                    F=np.zeros(8), n_structure=8, dof_x=np.arange(8.0), lines=(),
+                    contacts=empty, force_offset=np.zeros(0), force_load=np.zeros(0),
+                    speed=V, head=HEAD)
+    assert _stepper(sub).factor_info() == {"kind": "band", "fill": 24, "bandwidth": 2, "n": 8}
