@@ -174,3 +174,26 @@ def test_the_window_hands_its_check_the_time() -> None:
     integ.check(0.25)
     assert seen == [0.25]
     assert integ.factor_info() == integ.inner.factor_info() and "" in integ.factor_info()
+
+
+def test_the_first_track_dof_over_the_deck_reads_the_deck_once_left() -> None:
+    """No approach: the first track DOF (the rail's at 0.3 m) is over the deck. Once the
+    window has left it, it reads the deck under it: its slaving row of ``T`` times the deck's
+    recorded DOFs, to round-off, and not zero (the span still moves). MTS's passes a window
+    are recorded as integers."""
+    case = _case(**{"track.approach": [0.0, 30.0], "train.head": 0.0})
+    system = build_system(case)
+    rail = np.asarray(system.structure.groups["rail"])
+    nb = int(rail.min())
+    probe = make_integrator(system, np.zeros(0, dtype=np.int64))
+    row = probe.win.T.tocsr()[nb - probe.win.nb]
+    deck = row.indices.astype(np.int64)
+    assert abs(system.structure.dof_x[nb] - 0.3) < 1e-12 and len(deck) > 0
+    hist = make_integrator(system, np.concatenate([[nb], deck])).run()
+    late = hist.time > 0.5
+    slaved = hist.u[late][:, 1:] @ row.data
+    assert np.abs(slaved).max() > 1e-6
+    np.testing.assert_allclose(hist.u[late, 0], slaved, rtol=0, atol=1e-12 * np.abs(slaved).max())
+    mts = _case(**{"solver.method": "mts", "solver.ratio": 2, "solver.coupling": "staggered"})
+    it = make_integrator(build_system(mts), np.zeros(0, dtype=np.int64)).run().iterations
+    assert it.dtype == np.int64
