@@ -168,3 +168,25 @@ def test_a_resume_in_the_middle_of_a_block_changes_no_step(system) -> None:
                  (h.iterations, ref.iterations)):
         assert np.array_equal(x, y)
     assert h.counters == ref.counters
+
+
+def test_the_first_pass_is_checked_against_the_prediction() -> None:
+    """The iterated coupling's first convergence check compares C's interface state after the
+    first pass with the predictor's own end state (``u + v DT + a DT^2 / 2`` and ``v + a DT``,
+    or ``u + v DT`` and ``v`` for the linear one): with ``tol = 1e-3`` the constant-acceleration
+    predictor is met in one pass in most windows (measured 182 of 275), the linear one in none
+    (measured 0: its end state misses ``a DT^2 / 2``). Bands, not the counts: a window's pass
+    count turns on a comparison with the tolerance."""
+    import warnings
+
+    one = {}
+    for predictor in ("constant-acceleration", "linear"):
+        system = _system(**{"solver.coupling": "iterated", "solver.tol": 1e-3,
+                            "solver.predictor": predictor})
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            it = MTSIntegrator(system, np.zeros(0, dtype=np.int64)).run().iterations
+        assert len(it) == 275 and it.max() <= 3
+        one[predictor] = int((it == 1).sum())
+    assert one["constant-acceleration"] >= 150
+    assert one["linear"] <= 10
