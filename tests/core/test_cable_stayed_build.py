@@ -1,0 +1,490 @@
+"""The cable-stayed generator's build (``ttbs.model.bridges3d.cable_stayed_bridge``) against hand
+numbers, and the helpers it uses: ``_subdivide``, ``classify_modes`` and the ``_Frame`` blocks,
+loads and axial forces (issue 13).
+
+A small bridge (``SMALL``: main span 100 m, side spans 45 m, towers 30 m above the deck, two
+stays a side a plane, one element between anchorages) is built in about 0.02 s. Its numbers by
+hand from ``docs/bridges3d.md``: towers at x = 45 and 145 m; main-span stay spacing
+``(100/2 - 20) / (2 - 0.5) = 20`` m, side-span ``(45 - 20) / (2 - 1) = 25`` m, so deck
+anchorages at 65, 85 (tower 1, main), 25, 0 (back: the anchor stay at the end pier), 125, 105,
+165, 190; tower anchorages (semi-fan) 2.5 m apart, the highest 2 m below the top: z = 25.5
+(the stay nearest the tower) and 28; the upper crossbeam 4 m below the lowest: z = 21.5; the
+lower one ``bearing_depth`` = 3 m below the deck; foundations 40 m below.
+
+Symbols: x, y, z (m), L length (m), E, G (Pa), A (m^2), I, J (m^4), m mass per metre (kg/m),
+T tension (N), g (m/s^2).
+"""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from ttbs.model.bridges3d import (
+    _build,
+    _subdivide,
+    cable_stayed_bridge,
+    classify_modes,
+    frame_bridge,
+)
+
+SMALL = dict(main_span=100.0, side_span=45.0, tower_height=30.0, stays_per_plane=4,
+             elements_between_anchorages=1)
+# uniform stays: their mass does not depend on the tensions, so the total mass is a hand sum
+UNIFORM = {"E": 195e9, "A": 0.005, "mass": 50.0}
+SIX = "ux uy uz rx ry rz"
+DECK_X = [0.0, 25.0, 45.0, 65.0, 85.0, 95.0, 105.0, 125.0, 145.0, 165.0, 190.0]
+# (tower, side, deck x, level k): in the generator's order (tower, main then back, k)
+STAYS = [(1, "main", 65.0, 0), (1, "main", 85.0, 1), (1, "back", 25.0, 0),
+         (1, "back", 0.0, 1), (2, "main", 125.0, 0), (2, "main", 105.0, 1),
+         (2, "back", 165.0, 0), (2, "back", 190.0, 1)]
+Z_ANCHOR = [25.5, 28.0]
+LEG_Z = [-40.0, -21.5, -3.0, 21.5, 25.5, 28.0, 30.0]  # -40 to -3 (37 m) in two elements
+
+
+def small(**kw):
+    return cable_stayed_bridge(**{**SMALL, **kw})
+
+
+def xyz_of(tables):
+    return {n[0]: (n[1], n[2], n[3]) for n in tables["nodes"]}
+
+
+def dof_of(sub, node: int, kind: str) -> int:
+    hit = np.flatnonzero((sub.rows.node == node) & (np.array(sub.rows.kind) == kind))
+    assert len(hit) == 1, (node, kind)
+    return int(hit[0])
+
+
+# --------------------------------------------------------------------------- _subdivide
+
+
+@pytest.mark.parametrize(("keys", "n_e", "ref", "expected"), [
+    # 10 m at 2 a 10 m: 2 elements; 15 m: 3
+    ([0.0, 10.0, 25.0], 2, 10.0, [0.0, 5.0, 10.0, 15.0, 20.0, 25.0]),
+    # unsorted, repeated, and equal to 9 decimals: one set of sorted keys
+    ([25.0, 0.0, 10.0, 10.0 + 3e-10, 0.0], 2, 10.0, [0.0, 5.0, 10.0, 15.0, 20.0, 25.0]),
+    # 4e-9 apart: two keys, one element between them
+    ([0.0, 5.0, 5.0 + 4e-9], 1, 5.0, [0.0, 5.0, 5.0 + 4e-9]),
+    # 2.6 elements round to 3, 0.4 to none: at least one
+    ([0.0, 13.0, 15.0], 1, 5.0, [0.0, 13.0 / 3, 26.0 / 3, 13.0, 15.0]),
+    # one key: itself
+    ([7.0], 3, 1.0, [7.0]),
+])
+def test_subdivide_by_hand(keys, n_e, ref, expected) -> None:
+    """The sorted distinct keys (rounded to 9 decimals) and ``max(1, round(n_e gap / ref))``
+    equal elements in every gap, the keys themselves kept exactly."""
+    pts = _subdivide(keys, n_e, ref)
+    assert pts.shape == (len(expected),)
+    np.testing.assert_allclose(pts, expected, rtol=0, atol=1e-12)
+
+
+# --------------------------------------------------------------------------- classify_modes
+
+
+def test_classify_modes_by_the_kinetic_energy_of_each_group() -> None:
+    """A deck node's six DOFs and three DOFs off the deck, a diagonal mass: a mode on one DOF
+    is that DOF's class (``ux`` longitudinal, ``uy``/``rz`` lateral, ``uz``/``ry`` vertical,
+    ``rx`` torsion, off the deck other); a mode over several DOFs goes to the class of the
+    largest sum of ``phi_i (M phi)_i``, not of the largest single DOF."""
+    kinds = ["ux", "uy", "uz", "rx", "ry", "rz", "ux", "uz", "rx"]
+    m = np.array([2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0])
+    sub = SimpleNamespace(M=sp.diags(m).tocsr(), n=9, groups={"deck": np.arange(6)},
+                          rows=SimpleNamespace(kind=tuple(kinds)))
+    one = classify_modes(sub, 0.5 * np.eye(9))
+    assert one == ["longitudinal", "lateral", "vertical", "torsion", "vertical", "lateral",
+                   "other", "other", "other"]
+    mix = np.zeros((9, 4))
+    # uz 4 * 0.5^2 + ry 6 * 0.5^2 = 2.5 against rx 5 * 0.6^2 = 1.8 (more than either alone)
+    mix[[2, 4, 3], 0] = [0.5, -0.5, 0.6]
+    # uy 3 * 0.6^2 + rz 7 * 0.4^2 = 2.2 against uz 4 * 0.7^2 = 1.96
+    mix[[1, 5, 2], 1] = [0.6, 0.4, 0.7]
+    # off the deck 8 * 0.3^2 + 9 * 0.3^2 = 1.53 against ux 2 * 0.8^2 = 1.28
+    mix[[6, 7, 0], 2] = [0.3, 0.3, 0.8]
+    # ux 2 * 1^2 = 2 against off the deck 10 * 0.4^2 = 1.6
+    mix[[0, 8], 3] = [1.0, 0.4]
+    assert classify_modes(sub, mix) == ["vertical", "lateral", "other", "longitudinal"]
+
+
+def test_classify_modes_of_a_bridge_built_whole() -> None:
+    """On the small bridge every DOF alone (``Phi`` the identity) is classed by its kind if it
+    is in the deck group, else other: the groups and row kinds of the built model."""
+    sub = small()
+    cls = classify_modes(sub, np.eye(sub.n))
+    kinds = np.array(sub.rows.kind)
+    deck = np.zeros(sub.n, bool)
+    deck[sub.groups["deck"]] = True
+    want = {"ux": "longitudinal", "uy": "lateral", "rz": "lateral", "uz": "vertical",
+            "ry": "vertical", "rx": "torsion"}
+    assert cls == [want[k] if d else "other" for k, d in zip(kinds, deck, strict=True)]
+    # the deck: 11 spine nodes, 6 DOFs each but the end piers' uy uz rx
+    assert deck.sum() == 11 * 6 - 2 * 3
+
+
+# --------------------------------------------------------------------------- _Frame
+
+
+BOX = dict(name="box", E=34e9, G=14.2e9, A=6.5, Iy=5.0, Iz=45.0, J=10.0, mass=18000.0,
+           mass_polar=4.0e5)
+BAR = dict(name="bar", E=2e11, A=0.01, mass=80.0)
+CAB = dict(name="cab", E=1.6e11, A=0.004, mass=40.0)
+
+
+def frame(supports=(), masses=()):
+    """A beam 1-2 along x (10 m), a truss 2-3 and a cable 1-3 (3 at (6, 0, 8): the cable 10 m
+    along (0.6, 0, 0.8)), the cable's tension 2 MN."""
+    nodes = [(1, 0.0, 0.0, 0.0), (2, 10.0, 0.0, 0.0), (3, 6.0, 0.0, 8.0)]
+    elements = [(1, "beam", 1, 2, "box", None), (2, "truss", 2, 3, "bar", None),
+                (3, "cable", 1, 3, "cab", 2.0e6)]
+    return _build(nodes, elements, [BOX, BAR, CAB], supports, (), masses, [1, 2])
+
+
+def test_beam_blocks_are_the_closed_form_of_a_member_along_x() -> None:
+    """A 10 m beam along x: axial ``EA/L``, torsion ``GJ/L``, vertical bending (``uz``) with
+    ``Iy`` (``12 EIy/L^3``, ``4 EIy/L``), lateral (``uy``) with ``Iz``; mass ``mL/3`` axial,
+    ``156 mL/420`` across, ``Ip L/3`` in torsion; the DOFs the two nodes' six."""
+    fr = frame()
+    K, M, dofs = fr.beam_blocks()
+    assert K.shape == M.shape == (1, 12, 12) and dofs.shape == (1, 12)
+    L, E, G = 10.0, BOX["E"], BOX["G"]
+    k, mm = K[0], M[0]
+    assert k[0, 0] == pytest.approx(E * BOX["A"] / L, rel=1e-12)
+    assert k[0, 6] == pytest.approx(-E * BOX["A"] / L, rel=1e-12)
+    assert k[3, 3] == pytest.approx(G * BOX["J"] / L, rel=1e-12)
+    assert k[2, 2] == pytest.approx(12 * E * BOX["Iy"] / L**3, rel=1e-12)
+    assert k[4, 4] == pytest.approx(4 * E * BOX["Iy"] / L, rel=1e-12)
+    assert k[1, 1] == pytest.approx(12 * E * BOX["Iz"] / L**3, rel=1e-12)
+    assert k[5, 5] == pytest.approx(4 * E * BOX["Iz"] / L, rel=1e-12)
+    m = BOX["mass"]
+    assert mm[0, 0] == pytest.approx(m * L / 3, rel=1e-12)
+    assert mm[2, 2] == mm[1, 1] == pytest.approx(156 * m * L / 420, rel=1e-12)
+    assert mm[3, 3] == pytest.approx(BOX["mass_polar"] * L / 3, rel=1e-12)
+    t = fr.table
+    want = [t.full_index[i, j] for i in (0, 1) for j in range(6)]
+    assert dofs[0].tolist() == want and dofs.dtype == np.int64
+
+
+def test_bar_blocks_truss_and_cable_by_hand() -> None:
+    """The truss 2-3: ``EA/L e e^T`` (4, 8)/sqrt(80) and mass ``mL/6 [[2I, I], [I, 2I]]``; the
+    cable 1-3 (e = (0.6, 0, 0.8), L = 10): ``EA/L e e^T + T/L (I - e e^T)`` with the table's
+    tension, or the one given; Ernst's modulus ``E / (1 + (m g L_h)^2 EA / (12 T^3))``
+    (``L_h`` = 6 m) with the ``g`` given; the DOFs ``ux uy uz`` of the two nodes."""
+    fr = frame()
+    t = fr.table
+    K, M, dofs = fr.bar_blocks("truss")
+    L = math.sqrt(80.0)
+    e = np.array([-4.0, 0.0, 8.0]) / L
+    ee = np.outer(e, e)
+    k = BAR["E"] * BAR["A"] / L * np.block([[ee, -ee], [-ee, ee]])
+    np.testing.assert_allclose(K[0], k, rtol=0, atol=1e-9 * abs(k).max())
+    I3 = np.eye(3)
+    np.testing.assert_allclose(M[0], BAR["mass"] * L / 6 * np.block([[2 * I3, I3], [I3, 2 * I3]]),
+                               rtol=1e-12)
+    assert dofs.tolist() == [[*t.full_index[1, :3], *t.full_index[2, :3]]]
+
+    e = np.array([0.6, 0.0, 0.8])
+    ee, P = np.outer(e, e), np.eye(3) - np.outer(e, e)
+
+    def cable(E, T):
+        return (E * CAB["A"] / 10.0 * np.block([[ee, -ee], [-ee, ee]])
+                + T / 10.0 * np.block([[P, -P], [-P, P]]))
+
+    for kw, E, T in (({}, CAB["E"], 2.0e6), ({"tension": np.array([3.0e6])}, CAB["E"], 3.0e6)):
+        K, M, dofs = fr.bar_blocks("cable", **kw)
+        np.testing.assert_allclose(K[0], cable(E, T), rtol=0, atol=1e-9 * CAB["E"])
+        assert dofs.tolist() == [[*t.full_index[0, :3], *t.full_index[2, :3]]]
+    np.testing.assert_allclose(M[0], CAB["mass"] * 10.0 / 6 * np.block([[2 * I3, I3],
+                                                                         [I3, 2 * I3]]))
+    for g in (9.81, 20.0):
+        w = CAB["mass"] * g
+        E_eq = CAB["E"] / (1 + (w * 6.0) ** 2 * CAB["E"] * CAB["A"] / (12 * 2.0e6**3))
+        K, _, _ = fr.bar_blocks("cable", ernst=True, g=g)
+        np.testing.assert_allclose(K[0], cable(E_eq, 2.0e6), rtol=1e-12)
+
+
+def test_bar_blocks_of_no_truss_are_empty() -> None:
+    """A frame with no truss: empty blocks of the right shapes, integer DOFs."""
+    nodes = [(1, 0.0, 0.0, 0.0), (2, 10.0, 0.0, 0.0)]
+    fr = _build(nodes, [(1, "beam", 1, 2, "box", None)], [BOX], (), (), (), [1, 2])
+    K, M, dofs = fr.bar_blocks("truss")
+    assert K.shape == M.shape == (0, 6, 6) and dofs.shape == (0, 6)
+    assert dofs.dtype == np.int64
+
+
+def test_point_mass_full_is_diagonal_on_the_node() -> None:
+    """A point mass of 0.5 kg and inertias (0.5, 0, 3) kg m^2 at node 2: 0.5 on its ``ux uy
+    uz``, 0.5 and 3 on its ``rx`` and ``rz``, nothing else."""
+    fr = frame(masses=[{"node": 2, "mass": 0.5, "inertia": [0.5, 0.0, 3.0]}])
+    Mp = fr.point_mass_full().toarray()
+    want = np.zeros_like(Mp)
+    d = fr.table.full_index[1]
+    for j, v in zip(range(6), (0.5, 0.5, 0.5, 0.5, 0.0, 3.0), strict=True):
+        want[d[j], d[j]] = v
+    np.testing.assert_array_equal(Mp, want)
+
+
+def test_gravity_full_is_the_consistent_weight() -> None:
+    """``-g M r`` (``r`` a unit translation in z): on the beam ``-g mL/2`` at each end's ``uz``
+    and the end moments ``g mL^2/12`` (opposite signs) on ``ry``; on the truss (3-DOF blocks)
+    ``-g m L/2`` at each end; a point mass adds ``-g m`` on its ``uz``; nothing along x, y.
+    A held node's share goes to the ground (left out)."""
+    g = 9.0
+    fr = frame(masses=[{"node": 2, "mass": 70.0}])
+    Kb, Mb, db = fr.beam_blocks()
+    Kt, Mt, dt = fr.bar_blocks("truss")
+    f = fr.gravity_full([(db, Mb), (dt, Mt)], g)
+    t = fr.table
+    assert f.shape == (t.n_full,)
+    m, L, mt, Lt = BOX["mass"], 10.0, BAR["mass"], math.sqrt(80.0)
+    uz = t.full_index[:, 2]
+    assert f[uz].tolist() == pytest.approx([-g * m * L / 2, -g * (m * L / 2 + mt * Lt / 2 + 70),
+                                            -g * mt * Lt / 2], rel=1e-12)
+    ry = t.full_index[:2, 4]
+    assert abs(f[ry[0]]) == pytest.approx(g * m * L**2 / 12, rel=1e-12)
+    assert f[ry[0]] == pytest.approx(-f[ry[1]], rel=1e-12)
+    rest = np.setdiff1d(np.arange(t.n_full), np.r_[uz, ry])
+    assert np.abs(f[rest]).max() < 1e-9 * g * m * L
+    # node 1 held: its uz share is not written anywhere (the other DOFs keep theirs)
+    fr = frame(supports=[{"node": 1, "fixed": SIX}], masses=[{"node": 2, "mass": 70.0}])
+    Kb, Mb, db = fr.beam_blocks()
+    Kt, Mt, dt = fr.bar_blocks("truss")
+    f = fr.gravity_full([(np.zeros((0, 6), np.int64), Mt[:0]), (db, Mb), (dt, Mt)], g)
+    t = fr.table
+    assert f.shape == (t.n_full,) == (6 + 3,)
+    assert f[t.full_index[1:, 2]].tolist() == pytest.approx(
+        [-g * (m * L / 2 + mt * Lt / 2 + 70), -g * mt * Lt / 2], rel=1e-12)
+    assert f.sum() == pytest.approx(-g * (m * L / 2 + mt * Lt + 70) + f[t.full_index[1, 4]],
+                                    rel=1e-12)
+
+
+def test_expand_and_beam_axial_through_a_rigid_link() -> None:
+    """A member 1-2 along (0.6, 0, 0.8), 5 m, and a second 3-4 beyond it whose node 3 is node
+    2's slave at the same point; 1 and 4 held. Node 2 moved 1 mm along the members: ``N = EA
+    u / L`` in the first (tension), ``-EA u / L`` in the second; moved across them, or
+    rotated, no axial force. ``expand`` gives the slave its master's displacement and a
+    trailing zero."""
+    nodes = [(1, 0.0, 0.0, 0.0), (2, 3.0, 0.0, 4.0), (3, 3.0, 0.0, 4.0), (4, 6.0, 0.0, 8.0)]
+    elements = [(1, "beam", 1, 2, "box", None), (2, "beam", 3, 4, "box", None)]
+    fr = _build(nodes, elements, [BOX], [{"node": 1}, {"node": 4}],
+                [{"master": 2, "slave": 3}], (), [1, 2])
+    t = fr.table
+    assert t.n == 6
+    i = t.index[1]
+    u = np.zeros((t.n, 3))
+    u[i[[0, 2]], 0] = 1e-3 * np.array([0.6, 0.8])
+    u[i[[0, 2]], 1] = 1e-3 * np.array([0.8, -0.6])
+    u[i[4], 2] = 1e-3
+    uf = fr.expand(u)
+    assert uf.shape == (t.n_full + 1, 3) and not uf[-1].any()
+    np.testing.assert_array_equal(uf[t.full_index[2]], uf[t.full_index[1]])
+    EA_L = BOX["E"] * BOX["A"] / 5.0
+    N = fr.beam_axial(u[:, 0])
+    assert N == pytest.approx([EA_L * 1e-3, -EA_L * 1e-3], rel=1e-12)
+    for c in (1, 2):
+        assert np.abs(fr.beam_axial(u[:, c])).max() < 1e-9 * EA_L * 1e-3
+    # no links: u itself and the zero
+    fr = frame()
+    v = np.arange(fr.table.n, dtype=float)
+    np.testing.assert_array_equal(fr.expand(v), np.r_[v, 0.0])
+
+
+# --------------------------------------------------------------------------- the layout
+
+
+def pairs(tables, kind: str, section: str | None = None) -> list:
+    """Every element of ``kind`` (and ``section``, a prefix) as its two nodes' coordinates, in
+    the element's direction, sorted."""
+    xyz = xyz_of(tables)
+    return sorted((xyz[e[2]], xyz[e[3]]) for e in tables["elements"]
+                  if e[1] == kind and (section is None or e[4].startswith(section)))
+
+
+def chain(x, y, z, along: str, values):
+    """Consecutive points of a straight chain: a list of (p1, p2)."""
+    pts = [{"x": (v, y, z), "y": (x, v, z), "z": (x, y, v)}[along] for v in values]
+    return list(zip(pts[:-1], pts[1:], strict=True))
+
+
+def close(a, b, tol=1e-9) -> bool:
+    return len(a) == len(b) and all(np.allclose(np.ravel(p), np.ravel(q), rtol=0, atol=tol)
+                                    for p, q in zip(a, b, strict=True))
+
+
+def test_the_small_H_bridge_by_hand() -> None:
+    """The deck spine on the anchorages, piers, towers and midspan (10 beams); two legs a tower
+    at y = +-10 through the foundation (-40), the lower crossbeam (-3), the upper (21.5), the
+    anchorages (25.5, 28) and the top (30), 37 m below the bearing in two elements; each
+    crossbeam from +10 to -10 through a middle node; 16 stays from the deck anchorages
+    (x, +-10, 0) to the legs; the supports, the bearings (``ux`` at the first tower only) and
+    the rigid arms; the counts."""
+    sub = small()
+    t = sub.info["tables"]
+    xyz = xyz_of(t)
+    assert [xyz[i] for i in t["deck"]] == [(x, 0.0, 0.0) for x in DECK_X]
+    assert pairs(t, "beam", "deck") == sorted(chain(0.0, 0.0, 0.0, "x", DECK_X))
+    legs = [p for xt in (45.0, 145.0) for y in (10.0, -10.0) for p in chain(xt, y, 0.0, "z",
+                                                                            LEG_Z)]
+    assert close(pairs(t, "beam", "tower"), sorted(legs))
+    cross = [p for xt in (45.0, 145.0) for z in (-3.0, 21.5)
+             for p in chain(xt, 0.0, z, "y", [10.0, 0.0, -10.0])]
+    assert pairs(t, "beam", "crossbeam") == sorted(cross)
+    stays = [((x, y, 0.0), (45.0 + 100.0 * (tw - 1), y, Z_ANCHOR[k]))
+             for tw, _s, x, k in STAYS for y in (10.0, -10.0)]
+    assert pairs(t, "cable") == sorted(stays)
+    assert sub.info["nodes"] == 11 + 16 + 2 * (2 * 7 + 2)
+    assert sub.info["elements"] == {"beam": 10 + 4 * 6 + 4 * 2, "truss": 0, "cable": 16}
+    sup = sorted((xyz[s["node"]], s["fixed"]) for s in t["supports"])
+    assert sup == sorted([((0.0, 0.0, 0.0), "uy uz rx"), ((190.0, 0.0, 0.0), "uy uz rx")]
+                         + [((xt, y, -40.0), SIX) for xt in (45.0, 145.0) for y in (10.0, -10.0)])
+    links = sorted((xyz[lk["master"]], xyz[lk["slave"]], lk.get("kinds")) for lk in t["links"])
+    arms = [((x, 0.0, 0.0), (x, y, 0.0), "ux uy uz") for _tw, _s, x, _k in STAYS
+            for y in (10.0, -10.0)]
+    bearings = [((45.0, 0.0, 0.0), (45.0, 0.0, -3.0), "ux uy uz rx"),
+                ((145.0, 0.0, 0.0), (145.0, 0.0, -3.0), "uy uz rx")]
+    assert links == sorted(arms + bearings)
+    # the stays in the generator's order: tower, main then back, nearest first, plane +y first
+    st = sub.info["stays"]
+    assert [(s["tower"], s["side"], s["x"], s["z_tower"], s["plane_y"]) for s in st] == [
+        (tw, side, x, Z_ANCHOR[k], y) for tw, side, x, k in STAYS for y in (10.0, -10.0)]
+    assert sub.info["anchor_stays"] == [6, 7, 14, 15]
+    assert sub.info["towers_x"] == [45.0, 145.0] and sub.info["length"] == 190.0
+    assert sub.info["main_span"] == 100.0 and sub.info["side_span"] == 45.0
+    assert sub.info["generator"] == "cable_stayed" and sub.info["deck_y"] == 0.0
+    # the stay elements carry their tensions, in the order of the stays
+    T = [e[5] for e in t["elements"] if e[1] == "cable"]
+    assert [e[4] for e in t["elements"] if e[1] == "cable"] == [f"stay{i}" for i in range(16)]
+    np.testing.assert_array_equal(T, sub.info["tensions"])
+    assert all(e[5] is None for e in t["elements"] if e[1] == "beam")
+
+
+def test_the_groups_of_the_small_H_bridge() -> None:
+    """``towers``: the DOFs of the legs' nodes (28 nodes, 6 each, the 4 foundations held);
+    ``crossbeams``: the middle nodes' (the two bearing nodes keep only what their link leaves:
+    ``ry rz`` at the first tower, ``ux ry rz`` at the second); ``cables``: the tower
+    anchorages' (the deck ends are the arms' slaves); ``deck``; the kinds of the DOFs."""
+    sub = small()
+    t = sub.info["tables"]
+    xyz = xyz_of(t)
+    node = sub.rows.node
+    kinds = np.array(sub.rows.kind)
+
+    def nodes_of(group):
+        return sorted({xyz[int(n)] for n in node[sub.groups[group]]})
+
+    legs = sorted((xt, y, z) for xt in (45.0, 145.0) for y in (10.0, -10.0) for z in LEG_Z[1:])
+    assert nodes_of("towers") == legs and len(sub.groups["towers"]) == 24 * 6
+    assert nodes_of("crossbeams") == sorted((xt, 0.0, z) for xt in (45.0, 145.0)
+                                            for z in (-3.0, 21.5))
+    cb = sub.groups["crossbeams"]
+    assert sorted(kinds[cb[np.isin(node[cb], [n for n in xyz if xyz[n][2] == -3.0])]]) == sorted(
+        ["ry", "rz", "ux", "ry", "rz"])
+    assert nodes_of("cables") == sorted((xt, y, z) for xt in (45.0, 145.0) for y in (10.0, -10.0)
+                                        for z in Z_ANCHOR)
+    assert nodes_of("deck") == [(x, 0.0, 0.0) for x in DECK_X]
+    assert len(sub.groups["bridge"]) == sub.n == sub.info["dofs"]
+    assert sorted(set(kinds)) == sorted(SIX.split())
+
+
+def test_the_other_towers_and_arrangements_by_hand() -> None:
+    """``A``: legs from feet at ``y = +-(10 + 2) (21.5 + 40) / 21.5`` to the apex at 21.5 m (4
+    m below the lowest anchorage), through the bearing level -3, the right leg's apex and the
+    mast's foot slaves of the left apex, a mast to the top with both planes' stays from the
+    deck edges to it; ``single``: one leg on the axis, stays from the spine; ``fan``: every
+    stay to the top (30 m), the upper crossbeam there, the legs then through 13.5 m (33 m in
+    two elements)."""
+    y_foot = 12.0 * 61.5 / 21.5
+    t = small(tower_shape="A").info["tables"]
+    xyz = xyz_of(t)
+    legs = []
+    for xt in (45.0, 145.0):
+        for sgn in (1, -1):
+            zs = [-40.0, -21.5, -3.0, 21.5]
+            pts = [(xt, sgn * y_foot * (21.5 - z) / 61.5, z) for z in zs]
+            legs += list(zip(pts[:-1], pts[1:], strict=True))
+        legs += chain(xt, 0.0, 0.0, "z", [21.5, 25.5, 28.0, 30.0])
+    assert close(pairs(t, "beam", "tower"), sorted(legs))
+    y_b = y_foot * 24.5 / 61.5
+    cross = [p for xt in (45.0, 145.0) for p in chain(xt, 0.0, -3.0, "y", [y_b, 0.0, -y_b])]
+    assert close(pairs(t, "beam", "crossbeam"), sorted(cross))
+    stays = sorted(((x, y, 0.0), (45.0 + 100.0 * (tw - 1), 0.0, Z_ANCHOR[k]))
+                   for tw, _s, x, k in STAYS for y in (10.0, -10.0))
+    assert pairs(t, "cable") == stays
+    full = sorted((xyz[lk["master"]], xyz[lk["slave"]]) for lk in t["links"]
+                  if "kinds" not in lk)
+    assert full == sorted([((xt, 0.0, 21.5), (xt, 0.0, 21.5)) for xt in (45.0, 145.0)] * 2)
+    sup = sorted(xyz[s["node"]] for s in t["supports"] if s["fixed"] == SIX)
+    assert close(sup, sorted((xt, y, -40.0) for xt in (45.0, 145.0) for y in (y_foot, -y_foot)))
+
+    t = small(tower_shape="single", deck_section={"J": 5.0}).info["tables"]
+    zs = [-40.0, -21.5, -3.0, 25.5, 28.0, 30.0]
+    assert pairs(t, "beam", "tower") == sorted(p for xt in (45.0, 145.0)
+                                               for p in chain(xt, 0.0, 0.0, "z", zs))
+    assert pairs(t, "beam", "crossbeam") == []
+    assert pairs(t, "cable") == sorted(((x, 0.0, 0.0), (45.0 + 100.0 * (tw - 1), 0.0,
+                                                        Z_ANCHOR[k])) for tw, _s, x, k in STAYS)
+    xyz = xyz_of(t)
+    assert sorted((xyz[lk["master"]], xyz[lk["slave"]], lk["kinds"]) for lk in t["links"]) == [
+        ((45.0, 0.0, 0.0), (45.0, 0.0, -3.0), "ux uy uz rx"),
+        ((145.0, 0.0, 0.0), (145.0, 0.0, -3.0), "uy uz rx")]
+
+    sub = small(arrangement="fan")
+    t = sub.info["tables"]
+    zs = [-40.0, -21.5, -3.0, 13.5, 30.0]
+    assert pairs(t, "beam", "tower") == sorted(p for xt in (45.0, 145.0) for y in (10.0, -10.0)
+                                               for p in chain(xt, y, 0.0, "z", zs))
+    assert pairs(t, "beam", "crossbeam") == sorted(
+        p for xt in (45.0, 145.0) for z in (-3.0, 30.0)
+        for p in chain(xt, 0.0, z, "y", [10.0, 0.0, -10.0]))
+    assert pairs(t, "cable") == sorted(((x, y, 0.0), (45.0 + 100.0 * (tw - 1), y, 30.0))
+                                       for tw, _s, x, _k in STAYS for y in (10.0, -10.0))
+    assert [s["z_tower"] for s in sub.info["stays"]] == [30.0] * 16
+
+
+def test_mesh_density_supports_and_the_start() -> None:
+    """Two elements between anchorages (gaps of 25, 20, 10 m: 2.5 rounds to 2, 2, 1), the legs
+    37 m below the bearing in 4 and 24.5 m above it in 2; four elements (crossbeams of 20 m in
+    ``2 round(4 10 / 20)`` = 4); ``x_start`` = 10, auxiliary piers 10 m from the ends (held
+    ``uy uz rx``) and a floating deck (the bearings ``ux uy`` at the first tower, ``uy`` at the
+    second); no anchor pier: the back stays at 20 and 20 + 50/3 m from the tower."""
+    t = small(elements_between_anchorages=2).info["tables"]
+    xyz = xyz_of(t)
+    assert [xyz[i][0] for i in t["deck"]] == pytest.approx(
+        [0.0, 12.5, 25.0, 35.0, 45.0, 55.0, 65.0, 75.0, 85.0, 95.0, 105.0, 115.0, 125.0, 135.0,
+         145.0, 155.0, 165.0, 177.5, 190.0], abs=1e-12)
+    zs = [-40.0, -30.75, -21.5, -12.25, -3.0, 9.25, 21.5, 25.5, 28.0, 30.0]
+    assert close(pairs(t, "beam", "tower"), sorted(p for xt in (45.0, 145.0) for y in (10.0, -10.0)
+                                                   for p in chain(xt, y, 0.0, "z", zs)))
+    t = small(elements_between_anchorages=4).info["tables"]
+    assert close(pairs(t, "beam", "crossbeam"), sorted(
+        p for xt in (45.0, 145.0) for z in (-3.0, 21.5)
+        for p in chain(xt, 0.0, z, "y", [10.0, 5.0, 0.0, -5.0, -10.0])))
+    assert sorted(xyz_of(t)[lk["slave"]] for lk in t["links"] if lk["kinds"] != "ux uy uz") == [
+        (45.0, 0.0, -3.0), (145.0, 0.0, -3.0)]
+
+    sub = small(x_start=10.0, auxiliary_piers=(10.0,), tower_bearing="lateral")
+    t = sub.info["tables"]
+    xyz = xyz_of(t)
+    assert [xyz[i][0] for i in t["deck"]] == [10.0, 20.0, *(x + 10.0 for x in DECK_X[1:-1]),
+                                              190.0, 200.0]
+    assert sorted(xyz[s["node"]][0] for s in t["supports"] if s["fixed"] == "uy uz rx") == [
+        10.0, 20.0, 190.0, 200.0]
+    assert sorted((xyz[lk["master"]], xyz[lk["slave"]], lk["kinds"]) for lk in t["links"]
+                  if lk["kinds"] != "ux uy uz") == [
+        ((55.0, 0.0, 0.0), (55.0, 0.0, -3.0), "ux uy"),
+        ((155.0, 0.0, 0.0), (155.0, 0.0, -3.0), "uy")]
+    assert sub.info["towers_x"] == [55.0, 155.0]
+    assert [s["x"] for s in sub.info["stays"]] == [x + 10.0 for _t, _s, x, _k in STAYS
+                                                   for _ in (1, 2)]
+
+    sub = small(anchor_pier=False)
+    back = [s["x"] for s in sub.info["stays"] if s["side"] == "back"]
+    assert back == pytest.approx([x for x in (25.0, 25.0 - 50.0 / 3, 165.0, 165.0 + 50.0 / 3)
+                                  for _ in (1, 2)], abs=1e-12)
+    assert sub.info["anchor_stays"] == []
+    # the deck's keys are rounded to 9 decimals (8.333333333, 3.3e-10 m from the stay's x)
+    assert [xyz_of(sub.info["tables"])[i][0] for i in sub.info["tables"]["deck"]][:3] == \
+        pytest.approx([0.0, 25.0 - 50.0 / 3, 25.0], abs=1e-9)
