@@ -488,3 +488,135 @@ def test_mesh_density_supports_and_the_start() -> None:
     # the deck's keys are rounded to 9 decimals (8.333333333, 3.3e-10 m from the stay's x)
     assert [xyz_of(sub.info["tables"])[i][0] for i in sub.info["tables"]["deck"]][:3] == \
         pytest.approx([0.0, 25.0 - 50.0 / 3, 25.0], abs=1e-9)
+
+
+# --------------------------------------------------------------------------- sections, mass
+
+
+def sections_of(sub) -> dict:
+    return {s["name"]: s for s in sub.info["tables"]["sections"]}
+
+
+def test_the_sections_by_hand() -> None:
+    """The deck: the composite defaults with ``superimposed_mass`` added to its mass and
+    ``superimposed_mass deck_width^2 / 12`` to its polar mass (or ``superimposed_polar``);
+    given keys replace the defaults one by one; the legs' orientation ``[1, 0, 0]`` and the
+    crossbeams' ``[0, 0, 1]`` whatever is given; sized stays ``A_i = T_i / stress``, ``mass_i =
+    density A_i``; uniform stays as given."""
+    s = sections_of(small())
+    assert s["deck"] == {"name": "deck", "E": 210e9, "G": 81e9, "A": 1.25, "Iy": 0.9, "Iz": 70.0,
+                         "J": 0.03, "mass": 17500.0 + 3000.0,
+                         "mass_polar": 1.0e6 + 3000.0 * 20.0**2 / 12}
+    assert s["tower"] == {"name": "tower", "E": 37e9, "G": 15.4e9, "A": 16.6, "Iy": 98.0,
+                          "Iz": 55.0, "J": 104.0, "mass": 41600.0, "mass_polar": 3.8e5,
+                          "vecxz": [1.0, 0.0, 0.0]}
+    assert s["crossbeam"] == {"name": "crossbeam", "E": 37e9, "G": 15.4e9, "A": 9.4, "Iy": 27.0,
+                              "Iz": 19.0, "J": 30.0, "mass": 23500.0, "mass_polar": 1.15e5,
+                              "vecxz": [0.0, 0.0, 1.0]}
+    sub = small(deck_section={"Iy": 2.0, "mass": 10000.0}, superimposed_mass=500.0,
+                deck_width=16.0, tower_section={"A": 10.0, "vecxz": [0.0, 1.0, 0.0]},
+                crossbeam_section={"J": 3.0, "vecxz": [1.0, 0.0, 0.0]})
+    s = sections_of(sub)
+    assert s["deck"]["Iy"] == 2.0 and s["deck"]["Iz"] == 70.0
+    assert s["deck"]["mass"] == 10500.0
+    assert s["deck"]["mass_polar"] == pytest.approx(1.0e6 + 500.0 * 16.0**2 / 12, rel=1e-15)
+    assert s["tower"]["A"] == 10.0 and s["tower"]["Iy"] == 98.0
+    assert s["tower"]["vecxz"] == [1.0, 0.0, 0.0]
+    assert s["crossbeam"]["J"] == 3.0 and s["crossbeam"]["vecxz"] == [0.0, 0.0, 1.0]
+    s = sections_of(small(deck_section={"mass_polar": 2.0e5}, superimposed_polar=1234.0))
+    assert s["deck"]["mass_polar"] == 2.0e5 + 1234.0 and s["deck"]["mass"] == 20500.0
+    # sized stays, the defaults and given ones
+    for cs, E, stress, rho in ((None, 195e9, 600e6, 9500.0),
+                               ({"stress": 500e6}, 195e9, 500e6, 9500.0),
+                               ({"E": 200e9, "stress": 400e6, "density": 8000.0}, 200e9, 400e6,
+                                8000.0)):
+        sub = small(cable_section=cs)
+        T = np.asarray(sub.info["tensions"])
+        np.testing.assert_allclose(sub.info["stay_areas"], T / stress, rtol=1e-15)
+        np.testing.assert_allclose(sub.info["stay_mass"], rho * T / stress, rtol=1e-15)
+        s = sections_of(sub)
+        for i in range(16):
+            assert s[f"stay{i}"]["name"] == f"stay{i}" and s[f"stay{i}"]["E"] == E
+            assert s[f"stay{i}"]["A"] == pytest.approx(T[i] / stress, rel=1e-15)
+            assert s[f"stay{i}"]["mass"] == pytest.approx(rho * T[i] / stress, rel=1e-15)
+    sub = small(cable_section={**UNIFORM, "stress": 1.0})  # A given: uniform (stress unused)
+    s = sections_of(sub)
+    assert all(s[f"stay{i}"] == {"name": f"stay{i}", "E": 195e9, "A": 0.005, "mass": 50.0}
+               for i in range(16))
+    assert sub.info["stay_areas"].tolist() == [0.005] * 16
+    assert sub.info["stay_mass"].tolist() == [50.0] * 16
+
+
+def stay_lengths(shape: str = "H") -> list[float]:
+    """The 16 stays by Pythagoras: along x from the tower, up to the anchorage level (and 10 m
+    across for an A tower's inclined planes)."""
+    across = 10.0 if shape == "A" else 0.0
+    return [math.sqrt((x - 45.0 - 100.0 * (tw - 1)) ** 2 + across**2 + Z_ANCHOR[k] ** 2)
+            for tw, _s, x, k in STAYS for _ in (1, 2)]
+
+
+def test_the_mass_along_x_is_the_sum_of_the_members() -> None:
+    """A unit translation along x of every free ``ux`` (the slaves follow): ``r^T M r`` is the
+    deck (20.5 t/m over 190 m), the legs (41.6 t/m, 4 x 70 m), the crossbeams (23.5 t/m, 4 x
+    20 m) and the stays (uniform: 50 kg/m times their lengths by Pythagoras; sized: their
+    masses), but for the foundation elements (18.5 m), whose foot is held: across them only
+    ``156 mL / 420`` of their ``mL`` moves."""
+    foot = 4 * 41600.0 * 18.5 * (1 - 156 / 420)
+    members = 20500.0 * 190.0 + 41600.0 * 4 * 70.0 + 23500.0 * 4 * 20.0
+    for kw, stays in (({"cable_section": UNIFORM}, 50.0 * np.array(stay_lengths())),
+                      ({}, None)):
+        sub = small(**kw)
+        if stays is None:
+            stays = np.asarray(sub.info["stay_mass"]) * stay_lengths()
+        r = (np.array(sub.rows.kind) == "ux").astype(float)
+        assert r @ (sub.M @ r) == pytest.approx(members + stays.sum() - foot, rel=1e-12)
+    # an A tower: the stays 10 m longer across; its legs inclined (the foot's share differs),
+    # so only the stays' part is compared: the same bridge with massless stays
+    sub = small(tower_shape="A", cable_section=UNIFORM)
+    bare = small(tower_shape="A", cable_section={**UNIFORM, "mass": 0.0})
+    r = (np.array(sub.rows.kind) == "ux").astype(float)
+    assert r @ ((sub.M - bare.M) @ r) == pytest.approx(50.0 * sum(stay_lengths("A")), rel=1e-12)
+
+
+def test_the_defaults_are_the_documented_bridge() -> None:
+    """``cable_stayed_bridge()`` is the documented default (docs/bridges3d.md): 400 + 2 x 180
+    m, towers 100 m above the deck on foundations 40 m below, planes 20 m apart, 20 stays a
+    plane a tower with the first 20 m from the tower and 2.5 m apart on the tower, the lower
+    crossbeam 3 m below the deck, two elements between anchorages (263 nodes, 182 beams, 80
+    stays, 1061 DOFs), 3 t/m superimposed; and its switches as given: Ernst's modulus, the
+    deck's geometric stiffness, g = 9.81 (the same K)."""
+    sub = cable_stayed_bridge()
+    I = sub.info
+    assert (I["main_span"], I["side_span"], I["length"], I["towers_x"]) == (
+        400.0, 180.0, 760.0, [180.0, 580.0])
+    assert (I["nodes"], I["elements"], I["dofs"]) == (
+        263, {"beam": 182, "truss": 0, "cable": 80}, 1061)
+    xyz = np.array([n[1:] for n in I["tables"]["nodes"]])
+    assert xyz[:, 2].max() == 100.0 and xyz[:, 2].min() == -40.0
+    assert sorted(set(xyz[:, 1])) == [-10.0, 0.0, 10.0]
+    st = I["stays"]
+    assert sorted({s["z_tower"] for s in st}) == pytest.approx([98.0 - 2.5 * k for k in
+                                                               range(9, -1, -1)], abs=1e-12)
+    assert min(abs(s["x"] - 180.0) for s in st) == pytest.approx(20.0, abs=1e-9)
+    xyz_of_id = xyz_of(I["tables"])
+    bearings = [xyz_of_id[lk["slave"]] for lk in I["tables"]["links"]
+                if lk["kinds"] != "ux uy uz"]
+    assert bearings == [(180.0, 0.0, -3.0), (580.0, 0.0, -3.0)]
+    assert sections_of(sub)["deck"]["mass"] == 20500.0
+    assert I["deck_deflection_limit"] == 400.0 / 5000
+    same = cable_stayed_bridge(ernst=True, deck_geometric=True, g=9.81, x_start=0.0)
+    assert abs(sub.K - same.K).max() == 0.0
+
+
+def test_the_switches_of_the_small_bridge() -> None:
+    """The small bridge's defaults are its switches as given (``ernst``, ``deck_geometric``,
+    ``g``, ``x_start``, ``anchor_pier``, ``tower_bearing``, semi-fan H towers); each other
+    value changes K (by 2.5e-7, 3.8e-6 and 2.9e-5 of its largest entry; round-off 1e-16)."""
+    sub = small()
+    same = small(ernst=True, deck_geometric=True, g=9.81, x_start=0.0, anchor_pier=True,
+                 tower_bearing="vertical", tower_shape="H", arrangement="semi-fan",
+                 auxiliary_piers=(), superimposed_polar=3000.0 * 20.0**2 / 12)
+    assert abs(sub.K - same.K).max() == 0.0 and abs(sub.M - same.M).max() == 0.0
+    for kw in ({"ernst": False}, {"deck_geometric": False}, {"g": 9.0}):
+        other = small(**kw)
+        assert other.n == sub.n and abs(sub.K - other.K).max() > 1e-8 * abs(sub.K).max()
