@@ -18,6 +18,7 @@ T tension (N), g (m/s^2).
 from __future__ import annotations
 
 import math
+import warnings
 from types import SimpleNamespace
 
 import numpy as np
@@ -620,3 +621,80 @@ def test_the_switches_of_the_small_bridge() -> None:
     for kw in ({"ernst": False}, {"deck_geometric": False}, {"g": 9.0}):
         other = small(**kw)
         assert other.n == sub.n and abs(sub.K - other.K).max() > 1e-8 * abs(sub.K).max()
+
+
+# --------------------------------------------------------------------------- refusals
+
+
+@pytest.mark.parametrize(("kw", "message"), [
+    ({"tower_shape": "B"}, "tower_shape must be 'H', 'A' or 'single', got 'B'"),
+    ({"arrangement": "harp"}, "arrangement must be 'semi-fan' or 'fan', got 'harp'"),
+    ({"tower_bearing": "fixed"}, "tower_bearing must be 'vertical' or 'lateral', got 'fixed'"),
+    ({"stays_per_plane": 3}, "stays_per_plane must be even and >= 2 (half on each side of a "
+     "tower), got 3"),
+    ({"stays_per_plane": 0}, "stays_per_plane must be even and >= 2 (half on each side of a "
+     "tower), got 0"),
+    ({"stays_per_plane": 1}, "stays_per_plane must be even and >= 2 (half on each side of a "
+     "tower), got 1"),
+    ({"elements_between_anchorages": 0}, "elements_between_anchorages must be >= 1"),
+    *[({k: v}, f"{k} must be > 0, got {v}") for k in (
+        "main_span", "side_span", "tower_height", "deck_width", "first_stay", "anchor_spacing",
+        "pier_height", "bearing_depth") for v in (0.0, -1.0, math.nan)],
+    ({"first_stay": 45.0}, "first_stay must be shorter than half the main span and the side "
+     "span"),
+    ({"main_span": 80.0, "first_stay": 40.0}, "first_stay must be shorter than half the main "
+     "span and the side span"),
+    ({"tower_height": 13.4}, "the anchorage zone (stays_per_plane / 2 levels anchor_spacing "
+     "apart) does not fit on the tower above the deck"),
+    ({"cable_section": {"E": 195e9, "A": 0.005}}, "cable_section needs E, A, mass (uniform "
+     "stays) or E, stress, density"),
+    ({"cable_section": {"A": 0.005, "mass": 50.0}}, "cable_section needs E, A, mass (uniform "
+     "stays) or E, stress, density"),
+    ({"auxiliary_piers": (45.0,)}, "auxiliary pier at 45.0 m from the end is not in a side "
+     "span"),
+    ({"auxiliary_piers": (0.0,)}, "auxiliary pier at 0.0 m from the end is not in a side span"),
+    ({"auxiliary_piers": (10.0, -1.0)}, "auxiliary pier at -1.0 m from the end is not in a "
+     "side span"),
+    ({"auxiliary_piers": (25.0 + 5e-7,)}, "an auxiliary pier at x = 25.0000005 coincides with a "
+     "stay anchorage"),
+    ({"auxiliary_piers": (10.0, 25.0 - 5e-7)}, "an auxiliary pier at x = 24.9999995 coincides "
+     "with a stay anchorage"),
+    ({"first_stay": 44.0}, "the dead-load state needs stay 2 (tower 1, main span, plane y = 10,"
+     " deck x = 93.00 m) in compression (T = -8.434e+06 N): 8 stay(s) cannot hold the deck "
+     "level; change the layout (first_stay, spans, supports)"),
+])
+def test_the_refusals_whole(kw, message) -> None:
+    """Each refusal of the parameters, its message whole (the small bridge otherwise)."""
+    with pytest.raises(ValueError) as exc:
+        small(**kw)
+    assert str(exc.value) == message
+
+
+def test_the_bounds_of_the_refusals() -> None:
+    """What is just inside the bounds is built: two stays a plane; the anchorage zone's lowest
+    level exactly 9 m above the deck (a tower of ``13.5 - 2 - 2.5``), and below it for a fan; an auxiliary pier
+    44 m from the ends and 2e-6 m beside an anchorage is not refused as coinciding (here its
+    stays then push)."""
+    assert small(stays_per_plane=2, first_stay=40.0).info["elements"]["cable"] == 8
+    st = small(tower_height=13.5).info["stays"]
+    assert (st[0]["z_tower"], st[2]["z_tower"]) == (9.0, 11.5)
+    fan = small(tower_height=13.4, arrangement="fan")
+    assert {s["z_tower"] for s in fan.info["stays"]} == {13.4}
+    assert len(small(auxiliary_piers=(44.0,)).info["tables"]["supports"]) == 2 + 2 + 4
+    with pytest.raises(ValueError, match="in compression"):
+        small(auxiliary_piers=(25.0 + 2e-6,))
+
+
+def test_a_sagging_deck_warns() -> None:
+    """A deck of ``Iy`` = 0.001 m^4 sags 0.417 m between its anchorages: more than main_span /
+    5000 = 0.02 m, a warning with both numbers; the default deck does not warn."""
+    with pytest.warns(UserWarning) as rec:
+        sub = small(deck_section={"Iy": 0.001})
+    assert [str(w.message) for w in rec] == [
+        "cable-stayed bridge: the dead-load deck deflection 0.417 m exceeds main_span / 5000 = "
+        "0.02 m (refine the mesh or stiffen the deck)"]
+    assert sub.info["deck_deflection"] == pytest.approx(0.417, abs=5e-4)
+    assert sub.info["deck_deflection_limit"] == 0.02
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        small()
