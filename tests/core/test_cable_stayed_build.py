@@ -698,3 +698,98 @@ def test_a_sagging_deck_warns() -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         small()
+
+
+# --------------------------------------------------------------------------- the dead-load state
+
+
+def dead_load_check(sub, g: float = 9.81, ernst: bool = True, deck_geometric: bool = True):
+    """Rebuild the model from its tables without the stays, load it with its weight (the
+    frames' consistent weight, ``_Frame.gravity_full``) and with the stays' forces ``T_i``
+    along their chords and half their weight at each end, solve: returns the deck anchorages'
+    ``uz``, the anchor stays' tower ``ux``, the displacements (full numbering, with the frame)
+    and the axial forces; and the dynamic K rebuilt from the pieces."""
+    t, I = sub.info["tables"], sub.info
+    secs = [s for s in t["sections"] if not s["name"].startswith("stay")]
+    beams = [e for e in t["elements"] if e[1] == "beam"]
+    fr = _build(t["nodes"], beams, secs, t["supports"], t["links"], (), t["deck"])
+    tab = fr.table
+    at = {int(n): i for i, n in enumerate(fr.ids)}
+    Kb, Mb, db = fr.beam_blocks()
+    K0 = tab.reduce(fr.full([(db, Kb)]))
+    f = fr.gravity_full([(db, Mb)], g)
+    T, mass = np.asarray(I["tensions"]), np.asarray(I["stay_mass"])
+    ends = []
+    for i, e in enumerate(e for e in t["elements"] if e[1] == "cable"):
+        a, b = at[e[2]], at[e[3]]
+        d = fr.xyz[b] - fr.xyz[a]
+        L = np.linalg.norm(d)
+        for node, sign in ((a, 1.0), (b, -1.0)):
+            for c in range(3):
+                j = tab.full_index[node, c]
+                if j >= 0:
+                    f[j] += sign * T[i] * d[c] / L - (g * mass[i] * L / 2 if c == 2 else 0.0)
+        ends.append((a, b))
+    u = sp.linalg.spsolve(sp.csc_matrix(K0), tab.reduce_vector(f))
+    uf = fr.expand(u)
+    anchor = set(I["anchor_stays"])
+    uz = np.array([uf[tab.full_index[a, 2]] for i, (a, _b) in enumerate(ends) if i not in anchor])
+    ux = np.array([uf[tab.full_index[b, 0]] for i, (_a, b) in enumerate(ends) if i in anchor])
+    N = fr.beam_axial(u)
+    # the dynamic stiffness from the tables with the stays: elastic + stays + frames' K_g(N)
+    full = _build(t["nodes"], t["elements"], t["sections"], t["supports"], t["links"], (),
+                  t["deck"])
+    Kb2, _, db2 = full.beam_blocks()
+    Kc, _, dc = full.bar_blocks("cable", ernst=ernst, g=g)
+    on_deck = np.isin(full.beam["n"], full.deck).all(axis=1)
+    Kg = full.beam_geometric(np.where(on_deck & (not deck_geometric), 0.0, N))
+    K = full.table.reduce(full.full([(db2, Kb2), (dc, Kc), (db2, Kg)]))
+    K = 0.5 * (K + K.T)
+    return SimpleNamespace(uz=uz, ux=ux, uf=uf, fr=fr, N=N, K=K, on_deck=on_deck)
+
+
+@pytest.mark.parametrize("kw", [
+    {}, {"cable_section": UNIFORM}, {"tower_shape": "A"}, {"arrangement": "fan"},
+    {"tower_shape": "single", "deck_section": {"J": 5.0}},
+    {"tower_bearing": "lateral", "auxiliary_piers": (10.0,), "x_start": 10.0},
+    {"anchor_pier": False}, {"stays_per_plane": 2, "first_stay": 40.0},
+    {"g": 9.0, "ernst": False, "deck_geometric": False},
+])
+def test_the_tensions_hold_the_deck_level(kw) -> None:
+    """The stays' tensions, rebuilt into loads on the stay-less model with its weight, leave
+    every deck anchorage where it was (``|uz|`` below 2e-11 of the largest displacement: the
+    zero-displacement method's conditions; measured up to 3.8e-12) and the anchor stays' tower
+    anchorages too along x (2e-12; measured 3.2e-13); ``info``'s deflection, tower-top ``ux``
+    and most compressive axial forces are those of this solution (to 1e-11; measured 5e-13);
+    K is the tables' elastic stiffness plus the stays' (with Ernst's modulus, ``g``) plus the
+    frames' geometric stiffness of these axial forces (to 1e-16 of its largest entry; measured
+    9e-18)."""
+    sub = small(**kw)
+    g = kw.get("g", 9.81)
+    c = dead_load_check(sub, g=g, ernst=kw.get("ernst", True),
+                        deck_geometric=kw.get("deck_geometric", True))
+    scale = np.abs(c.uf).max()
+    assert scale > 1e-3
+    assert np.abs(c.uz).max() < 2e-11 * scale
+    I = sub.info
+    # the anchor stays: the back stays at the end piers, one a plane a tower
+    ends = (kw.get("x_start", 0.0), kw.get("x_start", 0.0) + 190.0)
+    want = [i for i, s in enumerate(I["stays"]) if s["side"] == "back" and s["x"] in ends]
+    if kw.get("anchor_pier", True) is False or kw.get("stays_per_plane") == 2:
+        assert I["anchor_stays"] == [] and want == []  # none: and no stay at the end piers
+    else:
+        assert I["anchor_stays"] == want
+        assert len(want) == (2 if kw.get("tower_shape") == "single" else 4)
+    assert len(c.ux) == len(I["anchor_stays"])
+    if len(c.ux):
+        assert np.abs(c.ux).max() < 2e-12 * scale
+    tab = c.fr.table
+    assert I["deck_deflection"] == pytest.approx(np.abs(c.uf[tab.full_index[c.fr.deck, 2]]).max(),
+                                                 rel=1e-11)
+    assert I["anchorage_residual"] < 2e-11 * scale
+    top = np.flatnonzero(np.isclose(c.fr.xyz[:, 2], 30.0))
+    assert I["tower_top_ux"] == pytest.approx(np.abs(c.uf[tab.full_index[top, 0]]).max(),
+                                              rel=1e-11, abs=2e-12 * scale)
+    assert I["tower_axial_min"] == pytest.approx(c.N[~c.on_deck].min(), rel=1e-11)
+    assert I["deck_axial_min"] == pytest.approx(c.N[c.on_deck].min(), rel=1e-11)
+    assert abs(sub.K - c.K).max() < 1e-16 * abs(c.K).max()
