@@ -388,6 +388,17 @@ def test_the_groups_of_the_small_H_bridge() -> None:
     assert nodes_of("deck") == [(x, 0.0, 0.0) for x in DECK_X]
     assert len(sub.groups["bridge"]) == sub.n == sub.info["dofs"]
     assert sorted(set(kinds)) == sorted(SIX.split())
+    # an A tower: the legs, the mast (its foot a slave: no DOF) and the lower crossbeam's middle
+    sub = small(tower_shape="A")
+    t = sub.info["tables"]
+    xyz = xyz_of(t)
+    node = sub.rows.node
+    towers = {xyz[int(n)] for n in node[sub.groups["towers"]]}
+    assert sorted((round(p[1], 6), p[2]) for p in towers if p[0] == 45.0) == sorted(
+        [(round(s * 12.0 * (21.5 - z) / 21.5, 6), z) for s in (1, -1) for z in (-21.5, -3.0)]
+        + [(0.0, z) for z in (21.5, 25.5, 28.0, 30.0)])
+    assert {xyz[int(n)] for n in node[sub.groups["crossbeams"]]} == {(45.0, 0.0, -3.0),
+                                                                      (145.0, 0.0, -3.0)}
 
 
 def test_the_other_towers_and_arrangements_by_hand() -> None:
@@ -683,13 +694,19 @@ def test_the_bounds_of_the_refusals() -> None:
     assert len(small(auxiliary_piers=(44.0,)).info["tables"]["supports"]) == 2 + 2 + 4
     with pytest.raises(ValueError, match="in compression"):
         small(auxiliary_piers=(25.0 + 2e-6,))
+    # lengths of 1 m are lengths (the bound is > 0)
+    xyz = np.array([n[1:] for n in small(bearing_depth=1.0, anchor_spacing=1.0).info["tables"][
+        "nodes"]])
+    assert -1.0 in xyz[:, 2] and 27.0 in xyz[:, 2]
 
 
 def test_a_sagging_deck_warns() -> None:
     """A deck of ``Iy`` = 0.001 m^4 sags 0.417 m between its anchorages: more than main_span /
-    5000 = 0.02 m, a warning with both numbers; the default deck does not warn."""
+    5000 = 0.02 m, a warning with both numbers, at the caller's line; the default deck does
+    not warn."""
     with pytest.warns(UserWarning) as rec:
-        sub = small(deck_section={"Iy": 0.001})
+        sub = cable_stayed_bridge(**SMALL, deck_section={"Iy": 0.001})
+    assert [w.filename for w in rec] == [__file__]  # the caller's line
     assert [str(w.message) for w in rec] == [
         "cable-stayed bridge: the dead-load deck deflection 0.417 m exceeds main_span / 5000 = "
         "0.02 m (refine the mesh or stiffen the deck)"]
