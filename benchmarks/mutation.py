@@ -174,7 +174,7 @@ MODULES: dict[str, tuple[str, list[str]]] = {
         "tests/core/test_bridges3d.py",
         "tests/core/test_substructures.py::test_twist_probe_on_a_modal_3d_bridge",
         "tests/core/test_substructures.py::test_a_mechanism_is_a_case_error",
-        "tests/core/test_frame_tables.py"]),
+        "tests/core/test_frame_tables.py", "tests/core/test_cable_stayed_build.py"]),
 }
 # the functions mutated, where not the whole file (mutmut's mutant-name patterns): the budget
 # of one core and about an hour for all modules, before and after
@@ -198,7 +198,7 @@ NEW_IN_13 = ("test_track_deck", "core/test_vehicles", "test_track_ends", "core/t
              "core/test_factor", "core/test_system", "core/test_contact_solve",
              "core/test_window_slaving", "core/test_substructure_files", "core/test_accel",
              "core/test_uts_units", "core/test_bridge_builders", "core/test_frame_tables",
-             "core/test_structure_build")
+             "core/test_structure_build", "core/test_cable_stayed_build")
 BEFORE = {name: [t for t in tests if not any(n in t for n in NEW_IN_13)]
           for name, (_, tests) in MODULES.items()}
 # slow tests left out of every selection (each over 5 s; the modules' fast tests cover them)

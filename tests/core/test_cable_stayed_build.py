@@ -30,7 +30,6 @@ from ttbs.model.bridges3d import (
     _subdivide,
     cable_stayed_bridge,
     classify_modes,
-    frame_bridge,
 )
 
 SMALL = dict(main_span=100.0, side_span=45.0, tower_height=30.0, stays_per_plane=4,
@@ -683,9 +682,9 @@ def test_the_refusals_whole(kw, message) -> None:
 
 def test_the_bounds_of_the_refusals() -> None:
     """What is just inside the bounds is built: two stays a plane; the anchorage zone's lowest
-    level exactly 9 m above the deck (a tower of ``13.5 - 2 - 2.5``), and below it for a fan; an auxiliary pier
-    44 m from the ends and 2e-6 m beside an anchorage is not refused as coinciding (here its
-    stays then push)."""
+    level exactly 9 m above the deck (a tower of ``13.5 - 2 - 2.5``), and below it for a fan;
+    an auxiliary pier 44 m from the ends and 2e-6 m beside an anchorage is not refused as
+    coinciding (here its stays then push); lengths of 1 m."""
     assert small(stays_per_plane=2, first_stay=40.0).info["elements"]["cable"] == 8
     st = small(tower_height=13.5).info["stays"]
     assert (st[0]["z_tower"], st[2]["z_tower"]) == (9.0, 11.5)
