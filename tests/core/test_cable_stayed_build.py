@@ -262,12 +262,12 @@ def test_gravity_full_is_the_consistent_weight() -> None:
 
 
 def test_expand_and_beam_axial_through_a_rigid_link() -> None:
-    """A member 1-2 along (0.6, 0, 0.8), 5 m, and a second 3-4 beyond it whose node 3 is node
-    2's slave at the same point; 1 and 4 held. Node 2 moved 1 mm along the members: ``N = EA
-    u / L`` in the first (tension), ``-EA u / L`` in the second; moved across them, or
-    rotated, no axial force. ``expand`` gives the slave its master's displacement and a
-    trailing zero."""
-    nodes = [(1, 0.0, 0.0, 0.0), (2, 3.0, 0.0, 4.0), (3, 3.0, 0.0, 4.0), (4, 6.0, 0.0, 8.0)]
+    """A member 1-2 along (0.6, 0, 0.8), 5 m, and a vertical one 3-4 above it (5 m) whose node
+    3 is node 2's slave at the same point; 1 and 4 held. Node 2 moved 1 mm along the first
+    member: ``N = EA u / L`` in it (tension), ``-0.8 EA u / L`` in the second (its axial part);
+    moved across the first: none in it, ``0.6 EA u / L`` in the second; rotated: none.
+    ``expand`` gives the slave its master's displacement and a trailing zero."""
+    nodes = [(1, 0.0, 0.0, 0.0), (2, 3.0, 0.0, 4.0), (3, 3.0, 0.0, 4.0), (4, 3.0, 0.0, 9.0)]
     elements = [(1, "beam", 1, 2, "box", None), (2, "beam", 3, 4, "box", None)]
     fr = _build(nodes, elements, [BOX], [{"node": 1}, {"node": 4}],
                 [{"master": 2, "slave": 3}], (), [1, 2])
@@ -282,10 +282,11 @@ def test_expand_and_beam_axial_through_a_rigid_link() -> None:
     assert uf.shape == (t.n_full + 1, 3) and not uf[-1].any()
     np.testing.assert_array_equal(uf[t.full_index[2]], uf[t.full_index[1]])
     EA_L = BOX["E"] * BOX["A"] / 5.0
-    N = fr.beam_axial(u[:, 0])
-    assert N == pytest.approx([EA_L * 1e-3, -EA_L * 1e-3], rel=1e-12)
-    for c in (1, 2):
-        assert np.abs(fr.beam_axial(u[:, c])).max() < 1e-9 * EA_L * 1e-3
+    assert fr.beam_axial(u[:, 0]) == pytest.approx([EA_L * 1e-3, -0.8 * EA_L * 1e-3], rel=1e-12)
+    N = fr.beam_axial(u[:, 1])
+    assert abs(N[0]) < 1e-9 * EA_L * 1e-3
+    assert N[1] == pytest.approx(0.6 * EA_L * 1e-3, rel=1e-12)
+    assert np.abs(fr.beam_axial(u[:, 2])).max() < 1e-9 * EA_L * 1e-3
     # no links: u itself and the zero
     fr = frame()
     v = np.arange(fr.table.n, dtype=float)
