@@ -684,7 +684,7 @@ def test_the_refusals_whole(kw, message) -> None:
 def test_the_bounds_of_the_refusals() -> None:
     """What is just inside the bounds is built: two stays a plane; the anchorage zone's lowest
     level exactly 9 m above the deck (a tower of ``13.5 - 2 - 2.5``), and below it for a fan;
-    an auxiliary pier 44 m from the ends and 2e-6 m beside an anchorage is not refused as
+    an auxiliary pier 44 m and 1 m from the ends and 2e-6 m beside an anchorage is not refused as
     coinciding (here its stays then push); lengths of 1 m."""
     assert small(stays_per_plane=2, first_stay=40.0).info["elements"]["cable"] == 8
     st = small(tower_height=13.5).info["stays"]
@@ -692,6 +692,7 @@ def test_the_bounds_of_the_refusals() -> None:
     fan = small(tower_height=13.4, arrangement="fan")
     assert {s["z_tower"] for s in fan.info["stays"]} == {13.4}
     assert len(small(auxiliary_piers=(44.0,)).info["tables"]["supports"]) == 2 + 2 + 4
+    assert len(small(auxiliary_piers=(1.0,)).info["tables"]["supports"]) == 2 + 2 + 4
     with pytest.raises(ValueError, match="in compression"):
         small(auxiliary_piers=(25.0 + 2e-6,))
     # lengths of 1 m are lengths (the bound is > 0)
@@ -810,3 +811,28 @@ def test_the_tensions_hold_the_deck_level(kw) -> None:
     assert I["tower_axial_min"] == pytest.approx(c.N[~c.on_deck].min(), rel=1e-11)
     assert I["deck_axial_min"] == pytest.approx(c.N[c.on_deck].min(), rel=1e-11)
     assert abs(sub.K - c.K).max() < 1e-16 * abs(c.K).max()
+
+
+@pytest.mark.parametrize("shape", ["H", "A", "single"])
+def test_levels_of_many_decimals(shape) -> None:
+    """Levels that are not round numbers (anchorages 7/3 m apart, the bearing 10/3 m below
+    the deck, foundations 121/3 m below): the anchorages at ``28 - 7/3`` and 28 m, the upper
+    crossbeam or apex 4 m below the lowest, the foundations held, the bearing node under each
+    tower; the element ids 1, 2, ... in the tables' order."""
+    kw = {"deck_section": {"J": 5.0}} if shape == "single" else {}
+    sub = small(tower_shape=shape, anchor_spacing=7 / 3, bearing_depth=10 / 3,
+                pier_height=121 / 3, **kw)
+    t = sub.info["tables"]
+    xyz = xyz_of(t)
+    planes = 1 if shape == "single" else 2
+    assert [s["z_tower"] for s in sub.info["stays"]] == pytest.approx(
+        [[28 - 7 / 3, 28.0][k] for _t, _s, _x, k in STAYS for _ in range(planes)], abs=1e-9)
+    found = [xyz[s["node"]] for s in t["supports"] if s["fixed"] == SIX]
+    assert len(found) == (2 if shape == "single" else 4)
+    assert all(p[2] == pytest.approx(-121 / 3, abs=1e-9) for p in found)
+    bearing = [xyz[lk["slave"]] for lk in t["links"] if lk.get("kinds") not in (None, "ux uy uz")]
+    assert close(bearing, [(45.0, 0.0, -10 / 3), (145.0, 0.0, -10 / 3)])
+    z = {round(p[2], 6) for p in xyz.values()}
+    assert (shape == "single") != (round(28 - 7 / 3 - 4, 6) in z)
+    assert [e[0] for e in t["elements"]] == list(range(1, len(t["elements"]) + 1))
+    assert [n[0] for n in t["nodes"]] == list(range(1, len(t["nodes"]) + 1))
