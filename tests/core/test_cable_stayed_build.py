@@ -172,7 +172,8 @@ def test_bar_blocks_truss_and_cable_by_hand() -> None:
     """The truss 2-3: ``EA/L e e^T`` (4, 8)/sqrt(80) and mass ``mL/6 [[2I, I], [I, 2I]]``; the
     cable 1-3 (e = (0.6, 0, 0.8), L = 10): ``EA/L e e^T + T/L (I - e e^T)`` with the table's
     tension, or the one given; Ernst's modulus ``E / (1 + (m g L_h)^2 EA / (12 T^3))``
-    (``L_h`` = 6 m) with the ``g`` given; the DOFs ``ux uy uz`` of the two nodes."""
+    (``L_h`` = 6 m) with the ``g`` given (default 9.81); the DOFs ``ux uy uz`` of the two
+    nodes."""
     fr = frame()
     t = fr.table
     K, M, dofs = fr.bar_blocks("truss")
@@ -199,19 +200,25 @@ def test_bar_blocks_truss_and_cable_by_hand() -> None:
         assert dofs.tolist() == [[*t.full_index[0, :3], *t.full_index[2, :3]]]
     np.testing.assert_allclose(M[0], CAB["mass"] * 10.0 / 6 * np.block([[2 * I3, I3],
                                                                          [I3, 2 * I3]]))
-    for g in (9.81, 20.0):
-        w = CAB["mass"] * g
+    for g in (9.81, 20.0, None):
+        w = CAB["mass"] * (g or 9.81)  # the default g: 9.81
         E_eq = CAB["E"] / (1 + (w * 6.0) ** 2 * CAB["E"] * CAB["A"] / (12 * 2.0e6**3))
-        K, _, _ = fr.bar_blocks("cable", ernst=True, g=g)
+        K, _, _ = fr.bar_blocks("cable", ernst=True, **({} if g is None else {"g": g}))
         np.testing.assert_allclose(K[0], cable(E_eq, 2.0e6), rtol=1e-12)
 
 
-def test_bar_blocks_of_no_truss_are_empty() -> None:
-    """A frame with no truss: empty blocks of the right shapes, integer DOFs."""
+def test_blocks_of_no_element_are_empty() -> None:
+    """A frame with no truss: empty blocks of the right shapes, integer DOFs; the same for the
+    beams of a frame whose beam table is emptied (a frame built from tables always has one,
+    its deck's)."""
     nodes = [(1, 0.0, 0.0, 0.0), (2, 10.0, 0.0, 0.0)]
     fr = _build(nodes, [(1, "beam", 1, 2, "box", None)], [BOX], (), (), (), [1, 2])
     K, M, dofs = fr.bar_blocks("truss")
     assert K.shape == M.shape == (0, 6, 6) and dofs.shape == (0, 6)
+    assert dofs.dtype == np.int64
+    fr.beam = {k: v[:0] for k, v in fr.beam.items()}
+    K, M, dofs = fr.beam_blocks()
+    assert K.shape == M.shape == (0, 12, 12) and dofs.shape == (0, 12)
     assert dofs.dtype == np.int64
 
 
@@ -771,7 +778,7 @@ def dead_load_check(sub, g: float = 9.81, ernst: bool = True, deck_geometric: bo
     {"tower_shape": "single", "deck_section": {"J": 5.0}},
     {"tower_bearing": "lateral", "auxiliary_piers": (10.0,), "x_start": 10.0},
     {"anchor_pier": False}, {"stays_per_plane": 2, "first_stay": 40.0},
-    {"g": 9.0, "ernst": False, "deck_geometric": False},
+    {"g": 9.0, "ernst": False, "deck_geometric": False}, {"g": 9.0},
 ])
 def test_the_tensions_hold_the_deck_level(kw) -> None:
     """The stays' tensions, rebuilt into loads on the stay-less model with its weight, leave
