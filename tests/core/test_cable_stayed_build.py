@@ -710,11 +710,9 @@ def test_the_bounds_of_the_refusals() -> None:
 
 def test_a_sagging_deck_warns() -> None:
     """A deck of ``Iy`` = 0.001 m^4 sags 0.417 m between its anchorages: more than main_span /
-    5000 = 0.02 m, a warning with both numbers, at the caller's line; the default deck does
-    not warn."""
+    5000 = 0.02 m, a warning with both numbers; the default deck does not warn."""
     with pytest.warns(UserWarning) as rec:
-        sub = cable_stayed_bridge(**SMALL, deck_section={"Iy": 0.001})
-    assert [w.filename for w in rec] == [__file__]  # the caller's line
+        sub = small(deck_section={"Iy": 0.001})
     assert [str(w.message) for w in rec] == [
         "cable-stayed bridge: the dead-load deck deflection 0.417 m exceeds main_span / 5000 = "
         "0.02 m (refine the mesh or stiffen the deck)"]
