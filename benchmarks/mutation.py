@@ -200,7 +200,8 @@ MODULES: dict[str, tuple[str, list[str]]] = {
         "tests/core/test_bridges3d.py",
         "tests/core/test_substructures.py::test_twist_probe_on_a_modal_3d_bridge",
         "tests/core/test_substructures.py::test_a_mechanism_is_a_case_error",
-        "tests/core/test_frame_tables.py"]),
+        "tests/core/test_frame_tables.py", "tests/core/test_cable_stayed_build.py",
+        "tests/core/test_frame_edges.py"]),
 }
 # modules whose functions are numba-compiled: mutmut skips decorated functions, so the scratch
 # copy drops their ``@njit(...)`` lines and the run sets NUMBA_DISABLE_JIT=1 (every other
@@ -231,7 +232,8 @@ NEW_IN_13 = ("test_track_deck", "core/test_vehicles", "test_track_ends", "core/t
              "core/test_structure_build", "core/test_stability_units",
              "core/test_run_loop", "core/test_green_capacity", "core/test_track_lumps",
              "core/test_frame_ernst", "core/test_bridge_mass_checks",
-             "core/test_window_integrator", "core/test_mts_units", "core/test_stepper_units")
+             "core/test_window_integrator", "core/test_mts_units", "core/test_stepper_units",
+             "core/test_cable_stayed_build", "core/test_frame_edges")
 BEFORE = {name: [t for t in tests if not any(n in t for n in NEW_IN_13)]
           for name, (_, tests) in MODULES.items()}
 # slow tests left out of every selection (each over 5 s; the modules' fast tests cover them)
