@@ -96,8 +96,16 @@ def test_the_history_of_a_run(system) -> None:
     """Rows and times: row 0 the initial state (the static equilibrium, or ``initial`` when
     given), row ``r`` the stand-in's; a ground DOF (-1) reads 0; the contact forces; the
     counters and factors handed on; each unit advanced once, in order, after ``begin``."""
+    import time
+
     integ = Known(system, REC)
-    hist = integ.run()
+    prog: list[tuple[int, int]] = []
+    t0 = time.perf_counter()
+    hist = integ.run(progress=lambda i, n: prog.append((i, n)))
+    elapsed = time.perf_counter() - t0
+    assert 0.0 < hist.wall_time <= elapsed  # the loop's own time, within the call's
+    # 7 units (report every unit): the steps done, three rows a unit, to n_out
+    assert prog == [(3, 20), (6, 20), (9, 20), (12, 20), (15, 20), (18, 20), (20, 20)]
     assert np.array_equal(hist.time, np.arange(21) * 0.01)
     u0 = integ.u0
     assert np.allclose(hist.u, _expected(integ, u0, 20), rtol=0, atol=1e-18)
@@ -122,26 +130,45 @@ def test_the_history_of_a_run(system) -> None:
     assert np.allclose(h2.u[0], [1e-4, 1e-4, 0.0], rtol=0, atol=0)
 
 
-def test_progress_observer_and_checks(system) -> None:
-    """450 units of one row: progress every ``nu // 200 = 2`` units and at the last, in steps
-    out of ``n_out``; the observer after every unit with its end time and state; the finite
-    check every 2 units (the progress cadence, under ``CHECK_EVERY``) and at the last. With
-    units of 100 rows, a check a unit (``CHECK_EVERY // 100 = 1``)."""
-    integ = Known(system, REC, n_units=450, rpu=1, n_rows=449)
+def test_progress_observer_and_checks(system, monkeypatch) -> None:
+    """601 units of one row: progress every ``nu // 200 = 3`` units and at the last (601 is
+    not a multiple of 3), in steps out of ``n_out``; the observer after every unit with its
+    end time and state; the finite check every 3 units (the progress cadence, under
+    ``CHECK_EVERY``) and at the last. With units of 100 rows, a check a unit (``CHECK_EVERY //
+    100 = 1``); with units of 50 rows and 601 units, every ``128 // 50 = 2`` units. Streamed,
+    also before every block is handed on."""
+    integ = Known(system, REC, n_units=601, rpu=1, n_rows=601)
     prog: list[tuple[int, int]] = []
     seen: list[tuple[float, float]] = []
     integ.run(progress=lambda i, n: prog.append((i, n)),
               observer=lambda t, s: seen.append((t, s.v[0])))
-    assert prog == [(min(k + 1, 449), 449) for k in range(450) if (k + 1) % 2 == 0]
-    assert len(seen) == 450
+    every3 = [k + 1 for k in range(601) if (k + 1) % 3 == 0] + [601]
+    assert prog == [(i, 601) for i in every3]
+    assert len(seen) == 601
     assert seen[10] == pytest.approx((0.11, 11e-9), rel=1e-12)
-    assert seen[-1] == pytest.approx((4.49, 449e-9), rel=1e-12)
+    assert seen[-1] == pytest.approx((6.01, 601e-9), rel=1e-12)
     checks = [c[1] for c in integ.calls if c[0] == "check"]
-    assert checks == [min(k + 1, 449) for k in range(450) if (k + 1) % 2 == 0]
+    assert checks == every3
     assert B.CHECK_EVERY == 128
     big = Known(system, REC, n_units=5, rpu=100, n_rows=450, dt=1e-3)
     big.run()
     assert [c[1] for c in big.calls if c[0] == "check"] == [100, 200, 300, 400, 450]
+    half = Known(system, REC, n_units=601, rpu=50, n_rows=30050, dt=1e-4)
+    half.run()
+    assert [c[1] for c in half.calls if c[0] == "check"] == [
+        50 * (k + 1) for k in range(601) if (k + 1) % 2 == 0] + [30050]
+    # streamed in blocks of 5 rows: a check at every third unit and before every block is
+    # handed on (so that the rows handed on have been checked)
+    import ttbs.recorder
+
+    monkeypatch.setattr(ttbs.recorder, "BLOCK_ROWS", 4)
+    tape = Tape()
+    streamed = Known(system, REC, n_units=601, rpu=1, n_rows=601)
+    streamed.run(stream=tape)
+    checks = {c[1] for c in streamed.calls if c[0] == "check"}
+    flushed = {b[0] + len(b[1]) - 1 for b in tape.blocks}  # the last row of each block
+    assert len(tape.blocks) == 121 and flushed <= checks and set(every3) <= checks
+    assert checks == flushed | set(every3)
 
 
 def test_the_check_stops_a_run_that_grew(system) -> None:
@@ -180,7 +207,7 @@ def test_checkpoints_and_a_resume(system) -> None:
     assert p["integ"]["row"] == 12
     assert np.allclose(p["state"].v, 12e-9, rtol=1e-15, atol=0)
     assert np.array_equal(p["hist"].u[:13], ref.u[:13]) and not p["hist"].u[13:].any()
-    assert p["wall"] >= 0.0 and p["scales"].row == 13
+    assert 0.0 <= p["wall"] <= grab.got[-1]["wall"] < 60.0 and p["scales"].row == 13
     again = Known(system, REC)
     got = again.run(resume=grab.got[3])
     assert [c for c in again.calls if c[0] != "check"] == [
@@ -189,7 +216,7 @@ def test_checkpoints_and_a_resume(system) -> None:
     for name in ("u", "v", "a", "P", "time"):
         assert np.array_equal(getattr(ref, name), getattr(got, name)), name
     assert got.wall_time >= p["wall"]
-    none = Grab(path=None, every=1e9, tag="t")  # type: ignore[arg-type]
+    none = Grab(path=None, every=3600.0, tag="t")  # type: ignore[arg-type]
     none.got = []
     Known(system, REC).run(checkpoint=none)
     assert none.got == []
@@ -205,22 +232,28 @@ class Tape:
         self.blocks.append((row0, u.copy(), P.copy()))
 
 
-@pytest.mark.parametrize("n_rows", [20, 19])
-def test_a_streamed_run_hands_every_row_once_in_order(system, monkeypatch, n_rows) -> None:
+@pytest.mark.parametrize(("n_rows", "rows", "starts"), [
+    (20, 4, [0, 4, 7, 10, 13, 16, 19]), (19, 4, [0, 4, 7, 10, 13, 16, 19]),
+    (20, 7, [0, 7, 13, 19])])
+def test_a_streamed_run_hands_every_row_once_in_order(system, monkeypatch, n_rows, rows,
+                                                      starts) -> None:
     """Streamed with blocks of ``4 // 3 * 3 + 1 = 4`` rows (``BLOCK_ROWS`` set to 4): the
     first block is rows 0 to 3 (the initial state and unit 0), then a unit's three rows a
     block (each flushed when the next unit would overflow it), the last rows at the end (two
-    of 21 rows, or one alone of 20); they join without gap or overlap, and equal the history
-    held whole."""
+    of 21 rows, or one alone of 20); with ``BLOCK_ROWS`` 7, blocks of two units. They join
+    without gap or overlap, and equal the history held whole."""
     import ttbs.recorder
 
     ref = Known(system, REC, n_rows=n_rows).run()
-    monkeypatch.setattr(ttbs.recorder, "BLOCK_ROWS", 4)
+    monkeypatch.setattr(ttbs.recorder, "BLOCK_ROWS", rows)
     tape = Tape()
-    hist = Known(system, REC, n_rows=n_rows).run(stream=tape)
-    assert hist.streaming and len(hist.u.buf) == 4
-    starts = [b[0] for b in tape.blocks]
-    assert starts == [0, 4, 7, 10, 13, 16, 19]
+    integ = Known(system, REC, n_rows=n_rows)
+    hist = integ.run(stream=tape)
+    assert hist.streaming and len(hist.u.buf) == rows // 3 * 3 + 1
+    assert [b[0] for b in tape.blocks] == starts
+    # a check before every block is handed on (its rows checked), and at every unit here
+    checks = [c[1] for c in integ.calls if c[0] == "check"]
+    assert set(starts[1:]) - {1} <= {c + 1 for c in checks}
     ends = [b[0] + len(b[1]) for b in tape.blocks]
     assert ends[:-1] == starts[1:] and ends[-1] == n_rows + 1
     assert np.array_equal(np.concatenate([b[1] for b in tape.blocks]), ref.u)
@@ -235,11 +268,15 @@ def test_a_row_block_addresses_global_rows() -> None:
     outside refused with the block's range in the message."""
     b = RowBlock(4, 2)
     b.base = 10
+    b[10] = [5.0, 6.0]
+    assert np.array_equal(b[10], [5.0, 6.0])
+    b[10] = 0.0
     b[11] = [1.0, 2.0]
     b[12:14, 1] = 7.0
     assert np.array_equal(b.buf, [[0, 0], [1, 2], [0, 7], [0, 7]])
     assert np.array_equal(b[11], [1.0, 2.0]) and np.array_equal(b[:, 0], [0, 1, 0, 0])
     assert np.array_equal(b[12:], [[0, 7], [0, 7]]) and b[10:10].shape == (0, 2)
+    assert np.array_equal(b[10:14:2], [[0, 0], [0, 7]])
     with pytest.raises(IndexError, match=r"^row 14 is not in the block \[10, 14\)$"):
         b[14]
     with pytest.raises(IndexError, match=r"^row 9 is not in the block \[10, 14\)$"):
@@ -259,6 +296,7 @@ def test_a_history_held_whole_and_streamed() -> None:
     h = History.empty(5, 0.5, REC, 2, rec_w=np.array([3]))
     assert h.u.shape == h.v.shape == h.a.shape == (6, 3) and h.P.shape == (6, 2)
     assert h.w.shape == (6, 1) and np.array_equal(h.time, [0, 0.5, 1, 1.5, 2, 2.5])
+    assert np.array_equal(h.rec_w, [3]) and h.rec_w.dtype == np.int64
     assert not h.streaming and h.fits(10 ** 9)
     h.u[:] = np.arange(6)[:, None]
     h.cut(3)
@@ -267,13 +305,16 @@ def test_a_history_held_whole_and_streamed() -> None:
     tape = Tape()
     s = History.empty(9, 0.1, REC, 2, stream=tape, block=4)
     assert s.streaming and len(s.u.buf) == 4 and s.P.buf.shape == (4, 2)
-    assert s.w.buf.shape == (4, 0)
+    assert s.w.buf.shape == (4, 0) and s.rec_w.dtype == np.int64 and s.rec_w.size == 0
     assert s.fits(4) and not s.fits(5)
     s.u[2] = 5.0
     s.flush(3)
     assert [(b[0], len(b[1])) for b in tape.blocks] == [(0, 3)]
     assert tape.blocks[0][1][2, 0] == 5.0
     assert s.u.base == 3 and not s.u.buf.any() and s.fits(7) and not s.fits(8)
+    assert s.rows(4, 3).row0 == 1  # rows 4-6: from the block's second row
+    with pytest.raises(IndexError, match=r"^rows 5:8 are not in the block \[3, 7\)$"):
+        s.rows(5, 3)
     s.flush(3)  # nothing done since: nothing handed
     assert len(tape.blocks) == 1
     small = History.empty(2, 0.1, REC, 1, stream=tape, block=100)
@@ -334,7 +375,7 @@ def test_make_integrator_picks_by_name_and_wraps_the_window(system) -> None:
     from ttbs.integrate.uts import UTSIntegrator
     from ttbs.integrate.window import WindowIntegrator
 
-    u = B.make_integrator(system, REC, rec_w=[1, 2])
+    u = B.make_integrator(system, REC, rec_w=[1.0, 2.0])
     assert type(u) is UTSIntegrator and u.rec_w.dtype == np.int64
     assert np.array_equal(u.rec_w, [1, 2])
     assert type(B.make_integrator(system, REC)).rec_w.size == 0
@@ -345,6 +386,11 @@ def test_make_integrator_picks_by_name_and_wraps_the_window(system) -> None:
     w = B.make_integrator(win, REC)
     assert type(w) is WindowIntegrator and w.inner_cls is UTSIntegrator
     assert B.INTEGRATORS["uts"] is UTSIntegrator and B.INTEGRATORS["mts"] is MTSIntegrator
+    bare = build_system(system.case.with_updates({
+        "track": {"model": "none"}, "train.vehicles": [{"type": "moving-force", "length": 1.0,
+                                                          "axles": [{"offset": 0.0,
+                                                                     "load": 1e5}]}]}))
+    assert type(B.make_integrator(bare, REC[:1])) is UTSIntegrator  # no track: no window
     try:
         assert B.register(Known) is Known and B.INTEGRATORS["known"] is Known
     finally:
