@@ -173,7 +173,8 @@ MODULES: dict[str, tuple[str, list[str]]] = {
         "tests/core/test_uts_units.py",
         "tests/test_window.py::test_a_window_run_resumes_from_a_checkpoint_to_the_same_results",
         "tests/test_window.py::test_window_over_the_whole_track_equals_the_full_track",
-        "tests/core/test_stepper_units.py"]),
+        "tests/core/test_stepper_units.py", "tests/analytical/test_moving_force.py",
+        "tests/core/test_moving_force_loads.py"]),
     "bridges": ("src/ttbs/model/bridges.py", [
         "tests/core/test_supports.py", "tests/core/test_bridges3d.py",
         "tests/test_track_bridge.py", "tests/test_track_mass.py",
