@@ -175,18 +175,20 @@ def test_the_first_pass_is_checked_against_the_prediction() -> None:
     first pass with the predictor's own end state (``u + v DT + a DT^2 / 2`` and ``v + a DT``,
     or ``u + v DT`` and ``v`` for the linear one): with ``tol = 1e-3`` the constant-acceleration
     predictor is met in one pass in most windows (measured 182 of 275), the linear one in none
-    (measured 0: its end state misses ``a DT^2 / 2``). Bands, not the counts: a window's pass
-    count turns on a comparison with the tolerance."""
+    (measured 0: its end state misses ``a DT``), and at ``tol = 0.1`` the linear one too in
+    most (measured 259). Bands, not the counts: a window's pass count turns on a comparison
+    with the tolerance."""
     import warnings
 
     one = {}
-    for predictor in ("constant-acceleration", "linear"):
-        system = _system(**{"solver.coupling": "iterated", "solver.tol": 1e-3,
+    for predictor, tol in (("constant-acceleration", 1e-3), ("linear", 1e-3), ("linear", 0.1)):
+        system = _system(**{"solver.coupling": "iterated", "solver.tol": tol,
                             "solver.predictor": predictor})
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             it = MTSIntegrator(system, np.zeros(0, dtype=np.int64)).run().iterations
         assert len(it) == 275 and it.max() <= 3
-        one[predictor] = int((it == 1).sum())
-    assert one["constant-acceleration"] >= 150
-    assert one["linear"] <= 10
+        one[predictor, tol] = int((it == 1).sum())
+    assert one["constant-acceleration", 1e-3] >= 150
+    assert one["linear", 1e-3] <= 10
+    assert one["linear", 0.1] >= 200
