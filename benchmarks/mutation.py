@@ -155,7 +155,8 @@ MODULES: dict[str, tuple[str, list[str]]] = {
     # the seed's MTS (partitions, interface loads, windows in Python and compiled)
     "mts": ("src/ttbs/integrate/mts.py", [
         "tests/test_mts.py", "tests/core/test_fused_step.py", "tests/core/test_integrators.py",
-        "tests/test_window.py::test_mts_on_the_window", "tests/core/test_mts_units.py"]),
+        "tests/test_window.py::test_mts_on_the_window", "tests/core/test_mts_units.py",
+        "tests/test_gc_ph.py::test_accelerated_iterated_coupling_converges_in_fewer_passes"]),
     # the dual couplings (GC, PH, conserving)
     "gc": ("src/ttbs/integrate/gc.py", [
         "tests/test_gc_ph.py", "tests/core/test_integrators.py"]),

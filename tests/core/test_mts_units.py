@@ -192,3 +192,20 @@ def test_the_first_pass_is_checked_against_the_prediction() -> None:
     assert one["constant-acceleration", 1e-3] >= 150
     assert one["linear", 1e-3] <= 10
     assert one["linear", 0.1] >= 200
+
+
+def test_windows_that_reach_max_iter_are_committed_and_counted() -> None:
+    """``tol = 1e-12``, ``max_iter = 2``: no window converges, each stops after exactly two
+    passes and is committed (the run goes on to its end, every window's passes recorded); the
+    warning counts them all, its message whole."""
+    system = _system(**{"solver.coupling": "iterated", "solver.tol": 1e-12,
+                        "solver.max_iter": 2})
+    with pytest.warns(UserWarning) as rec:
+        h = MTSIntegrator(system, np.zeros(0, dtype=np.int64)).run()
+    assert np.array_equal(h.iterations, np.full(275, 2))
+    msgs = [str(w.message) for w in rec if "did not converge" in str(w.message)]
+    assert msgs == ["275 of 275 windows did not converge to solver.tol = 1e-12 in "
+                    "solver.max_iter = 2 passes: raise max_iter, or lower solver.ratio"]
+    ref = MTSIntegrator(_system(**{"solver.coupling": "iterated"}),
+                        np.zeros(0, dtype=np.int64)).run()
+    assert len(h.time) == len(ref.time) == 1101
