@@ -1,0 +1,537 @@
+"""The dual couplings' parts (``ttbs.integrate.gc``: GC, PH and the conserving coupling)
+against answers computed here: the interface responses as Newmark steps from rest written out
+with dense matrices, each coupling's interface solve against the dense system it stands for,
+the interface conditions and both subsystems' equations at every window end, the cut springs
+of the pad cut as the pads' own constants, the refusals and warnings whole, and a run saved and
+resumed in the middle of a block of geometry to the last bit."""
+
+import copy
+import re
+import warnings
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+import ttbs.integrate.gc as gcmod
+from ttbs.case import load_case
+from ttbs.errors import CaseError, SolverError
+from ttbs.integrate.base import History
+from ttbs.integrate.gc import LagrangeMTS, _sym, cut_springs, dual_subsystems
+from ttbs.integrate.stepper import State
+from ttbs.model.system import build_system
+
+# one coach on a 32 m span with 10 m approaches (as tests/core/test_mts_units.py)
+SMALL = {"bridge.spans": [32.0], "track.approach": [10.0, 10.0],
+         "train.vehicles": [{"type": "ice3-coach", "count": 1}], "train.head": 20.0,
+         "solver.t_end": 0.03, "irregularity.model": "none", "output.every": 1,
+         "solver.method": "mts", "solver.ratio": 4}
+COUPLINGS = ("gc", "ph", "conserving")
+_CACHE: dict = {}
+
+
+def _system(**extra):  # noqa: ANN003, ANN202
+    key = tuple(sorted((k, repr(v)) for k, v in extra.items()))
+    if key not in _CACHE:
+        _CACHE[key] = build_system(load_case("default").with_updates({**SMALL, **extra}))
+    return _CACHE[key]
+
+
+def _integ(coupling: str, partition: str = "bridge", rec=None, **extra):  # noqa: ANN001, ANN003, ANN202
+    system = _system(**{"solver.coupling": coupling, "solver.partition": partition, **extra})
+    rec = np.zeros(0, dtype=np.int64) if rec is None else rec
+    return LagrangeMTS(system, rec)
+
+
+def _quiet_run(integ, **kw):  # noqa: ANN001, ANN003, ANN202
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return integ.run(**kw)
+
+
+# ----------------------------------------------------------------- the interface operators
+def _newmark_from_rest(sub, rows, h, beta, gamma, steps):  # noqa: ANN001, ANN202
+    """The velocity at ``rows`` after ``d = 0..steps-1`` further steps, a unit force on each
+    of ``rows`` during the first step only, from rest: Newmark's rule in its textbook form
+    (``(M + gamma h C + beta h^2 K) a_1 = f - C v_p - K u_p``, ``u_p = u + h v + h^2 (1/2 -
+    beta) a``, ``v_p = v + h (1 - gamma) a``), dense."""
+    M, C, K = (np.asarray(X.todense()) for X in (sub.M, sub.C, sub.K))
+    Sa = np.linalg.inv(M + gamma * h * C + beta * h * h * K)
+    n, ni = sub.n, len(rows)
+    u, v, a = np.zeros((n, ni)), np.zeros((n, ni)), np.zeros((n, ni))
+    out = np.zeros((steps, ni, ni))
+    for d in range(steps):
+        f = np.zeros((n, ni))
+        if d == 0:
+            f[rows, np.arange(ni)] = 1.0
+        up = u + h * v + h * h * (0.5 - beta) * a
+        vp = v + h * (1 - gamma) * a
+        a = Sa @ (f - C @ vp - K @ up)
+        u, v = up + beta * h * h * a, vp + gamma * h * a
+        out[d] = v[rows]
+    return out
+
+
+@pytest.mark.parametrize("partition", ["bridge", "rail"])
+def test_the_interface_responses_are_newmark_steps_from_rest(partition) -> None:
+    """PH's ``R_d`` (A, every ``d < m``) and ``W_B`` (B, one step) against Newmark's rule
+    written out with dense matrices; the pad cut has 86 interface DOFs (three blocks of
+    right-hand sides, the last one partial), the bridge cut 32 (one). ``R_0 = gamma / (beta
+    dt) S_A^-1`` on the copies. Measured: 2e-15 of the largest entry (bridge), 6e-13 (pads:
+    the inverse of the dense matrix)."""
+    integ = _integ("ph", partition)
+    s = integ.s
+    assert len(integ.iface) == {"bridge": 32, "rail": 86}[partition]
+    ref = _newmark_from_rest(integ.asys, integ.zpos, integ.dt, s.beta, s.gamma, integ.m)
+    assert integ.R.shape == ref.shape == (4, len(integ.iface), len(integ.iface))
+    np.testing.assert_allclose(integ.R, ref, rtol=0, atol=1e-10 * np.abs(ref).max())
+    assert np.array_equal(integ.W_A, integ.R[0])
+    refB = _newmark_from_rest(integ.csys, integ.iface, integ.DT, s.beta, s.gamma, 1)[0]
+    np.testing.assert_allclose(integ.W_B, refB, rtol=0, atol=1e-10 * np.abs(refB).max())
+    # GC keeps one step of A's responses
+    assert _integ("gc", partition).R.shape == (1, len(integ.iface), len(integ.iface))
+
+
+def test_sym_is_the_symmetric_part() -> None:
+    """``_sym(A) = (A + A^T) / 2``: exact on a small matrix."""
+    A = np.array([[1.0, 2.0], [4.0, 8.0]])
+    assert np.array_equal(_sym(A), [[1.0, 3.0], [3.0, 8.0]])
+
+
+@pytest.mark.parametrize("partition", ["bridge", "rail"])
+def test_the_gc_solve_is_the_interface_matrix_of_each_fine_step(partition) -> None:
+    """GC's ``(W_A + (j/m) W_B)^-1 r`` through the generalized eigen-decomposition against a
+    dense solve, for every ``j = 1..m``. Measured: 1e-14 relative (bridge), 1e-12 (pads)."""
+    integ = _integ("gc", partition)
+    r = np.random.default_rng(3).standard_normal(len(integ.iface))
+    for j in range(1, integ.m + 1):
+        ref = np.linalg.solve(integ.W_A + (j / integ.m) * integ.W_B, r)
+        got = integ._gc_solve(j, r)
+        np.testing.assert_allclose(got, ref, rtol=0, atol=1e-9 * np.abs(ref).max())
+
+
+def _dense_window(integ, kind: str) -> np.ndarray:  # noqa: ANN001
+    """The window's interface matrix written out (rows ``j``, columns ``k``, blocks ``n_i``):
+    PH (4): ``R_{j-k}`` for ``k <= j`` plus ``(j/m) W_B`` in the column of ``dlam_m``; the
+    conserving coupling (6)-(7): ``v_z,j-1 + v_z,j`` gives ``R_{j-k} + R_{j-1-k}`` (``k <=
+    j - 1``) and ``R_0`` on the diagonal, and B's velocity under its mean load ``2 lam_mean``
+    adds ``(2/m) W_B omega_k`` to every row (``omega = 1``, the last ``1/2``)."""
+    m, R, W_B, ni = integ.m, integ.R, integ.W_B, len(integ.iface)
+    G = np.zeros((m * ni, m * ni))
+    for j in range(m):
+        for k in range(m):
+            blk = np.zeros((ni, ni))
+            if k <= j:
+                blk += R[j - k]
+            if kind == "ph":
+                if k == m - 1:
+                    blk += ((j + 1) / m) * W_B
+            else:
+                if k <= j - 1:
+                    blk += R[j - 1 - k]
+                blk += (2.0 / m) * (0.5 if k == m - 1 else 1.0) * W_B
+            G[j * ni:(j + 1) * ni, k * ni:(k + 1) * ni] = blk
+    return G
+
+
+@pytest.mark.parametrize("kind", ["ph", "conserving"])
+@pytest.mark.parametrize("partition", ["bridge", "rail"])
+def test_the_window_solves_are_the_dense_window_systems(kind, partition) -> None:
+    """PH's recursion (``dlam_j = alpha_j + beta_j dlam_m``) and the conserving coupling's
+    elimination (``L^-1``, ``H``) against a dense solve of the window system they stand for,
+    at ratio 4 and ratio 5 (an odd ratio: the recursions' inner sums over two and more
+    terms). Measured: below 1e-12 relative."""
+    for ratio in (4, 5):
+        integ = _integ(kind, partition, **{"solver.ratio": ratio})
+        m, ni = integ.m, len(integ.iface)
+        r = np.random.default_rng(ratio).standard_normal((m, ni))
+        G = _dense_window(integ, kind)
+        ref = np.linalg.solve(G, r.ravel()).reshape(m, ni)
+        got = integ._ph_solve(r) if kind == "ph" else integ._cons_solve(r)
+        np.testing.assert_allclose(got, ref, rtol=0, atol=1e-9 * np.abs(ref).max())
+        # the solve leaves its right-hand side alone
+        assert np.array_equal(r, np.random.default_rng(ratio).standard_normal((m, ni)))
+
+
+def test_the_conserving_load_is_twice_the_trapezoidal_mean_less_the_start() -> None:
+    """``lamB_m = 2 lam_mean - lamB_0``, ``lam_mean = (lam_0/2 + lam_1 + ... + lam_{m-1} +
+    lam_m/2) / m`` (the trapezoidal mean of the window's multipliers): with ``lam_0 = 1``,
+    ``lamB_0 = 3``, increments 1, 2, 3, 4 (``lam = 1, 2, 3, 4, 5``): the mean 3, the load 3.
+    Exact."""
+    integ = _integ("conserving")
+    ni = len(integ.iface)
+    integ.lam0, integ.lamB0 = np.ones(ni), 3.0 * np.ones(ni)
+    dlam = np.arange(1.0, 5.0)[:, None] * np.ones(ni)
+    assert np.array_equal(integ._cons_load(dlam), 3.0 * np.ones(ni))
+    integ.lamB0 = np.zeros(ni)
+    assert np.array_equal(integ._cons_load(dlam), 6.0 * np.ones(ni))
+
+
+# ----------------------------------------------------------------- the windows
+def _windows(integ) -> list[dict]:  # noqa: ANN001
+    """Wrap ``advance``: each window's start and end states and multipliers."""
+    out: list[dict] = []
+    advance = integ.advance
+
+    def wrapped(w, hist):  # noqa: ANN001, ANN202
+        start = {"sa": integ.sa, "sc": integ.sc, "lam0": integ.lam0.copy(),
+                 "lamB0": integ.lamB0.copy()}
+        res = advance(w, hist)
+        out.append({**start, "sa1": integ.sa, "sc1": integ.sc, "lam_m": integ.lam0.copy(),
+                    "lamB_m": integ.lamB0.copy(), "vz": integ._vz.copy(),
+                    "lams": integ._lams.copy()})
+        return res
+
+    integ.advance = wrapped
+    return out
+
+
+def _resid(sub, s: State) -> np.ndarray:  # noqa: ANN001
+    return sub.F - sub.K @ s.u - sub.C @ s.v - sub.M @ s.a
+
+
+@pytest.mark.parametrize("coupling", COUPLINGS)
+def test_every_window_meets_its_interface_conditions(coupling) -> None:
+    """Bridge cut, ratio 4, the coach rolling on, tol 1e-12 (75 windows). At every window end
+    B's equation holds with the load ``-lamB_m`` on the duplicated DOFs and nothing elsewhere,
+    and A's on the massless copies with ``lam_m`` (the cut springs' force on them); GC and PH
+    load B with A's last multiplier. The interface condition of each coupling, from the
+    velocities alone: PH every fine step on B's final interpolated velocity; GC at ``T_m`` on
+    B's final velocity; the conserving coupling ``v_z,j-1 + v_z,j = Q (v_B0 + v_Bm)`` at every
+    fine step, the copies on B's interface displacement at the window end, and B's load the
+    mean rule (twice the trapezoidal mean less the start). Measured: equations 1e-9 of the
+    largest multiplier, conditions 1e-13 of the largest interface velocity."""
+    integ = _integ(coupling, **{"solver.tol": 1e-9, "solver.max_iter": 50})
+    rec = _windows(integ)
+    h = _quiet_run(integ)
+    assert len(rec) == integ.n_windows == 75 and integ.unconverged == 0
+    A, B, z, i, m = integ.asys, integ.csys, integ.zpos, integ.iface, integ.m
+    lam_scale = max(np.abs(w["lam_m"]).max() for w in rec)
+    v_scale = max(np.abs(w["sc1"].v[i]).max() for w in rec)
+    tau = np.arange(1, m + 1)[:, None] / m
+    for w in rec:
+        rb = _resid(B, w["sc1"])
+        on_b = np.zeros(B.n)
+        on_b[i] = w["lamB_m"]
+        np.testing.assert_allclose(rb, on_b, rtol=0, atol=1e-8 * lam_scale)
+        np.testing.assert_allclose(-_resid(A, w["sa1"])[z], w["lam_m"], rtol=0,
+                                   atol=1e-8 * lam_scale)
+        assert np.array_equal(w["lams"][-1], w["lam_m"])
+        assert np.array_equal(w["vz"][-1], w["sa1"].v[z])
+        vB0, vBm = w["sc"].v[i], w["sc1"].v[i]
+        if coupling == "ph":
+            target = (1 - tau) * vB0 + tau * vBm
+            np.testing.assert_allclose(w["vz"], target, rtol=0, atol=3e-9 * v_scale)
+        elif coupling == "gc":
+            np.testing.assert_allclose(w["vz"][-1], vBm, rtol=0, atol=3e-9 * v_scale)
+        else:
+            prev = np.vstack([w["sa"].v[z], w["vz"][:-1]])
+            np.testing.assert_allclose(prev + w["vz"], np.tile(vB0 + vBm, (m, 1)), rtol=0,
+                                       atol=3e-9 * v_scale)
+            u_scale = np.abs(w["sc1"].u[i]).max()
+            np.testing.assert_allclose(w["sa1"].u[z], w["sc1"].u[i], rtol=0,
+                                       atol=1e-10 * u_scale)
+            lams = np.vstack([w["lam0"], w["lams"]])
+            trap = (0.5 * lams[0] + lams[1:-1].sum(axis=0) + 0.5 * lams[-1]) / m
+            np.testing.assert_allclose(0.5 * (w["lamB0"] + w["lamB_m"]), trap, rtol=0,
+                                       atol=1e-12 * lam_scale)
+        if coupling != "conserving":
+            assert np.array_equal(w["lamB_m"], w["lam_m"])
+    # the iterations: every window converged within 50 corrections, the pass counts recorded
+    assert np.array_equal(h.iterations, integ.iters) and (h.iterations >= 2).all()
+
+
+def test_the_first_multiplier_is_the_cut_springs_force() -> None:
+    """``begin``: ``lam_0`` is the cut springs' force on the copies, ``K[z, F] u_F + Kc u_z
+    + C[z, F] v_F + Cc v_z`` (bridge cut, written out from the system's matrices and
+    ``cut_springs``), for an arbitrary state (random ``u``, ``v``, ``a``: the copies are
+    massless, so ``a`` does not enter); B's load at the start is the same (``lamB_0``).
+    Measured: 1e-16 relative."""
+    integ = _integ("conserving")
+    system, p = integ.sys, integ.part
+    rng = np.random.default_rng(5)
+    st = State(*(rng.standard_normal(system.n) for _ in range(3)))
+    hist = History.empty(integ.n_rows, integ.dt, integ.rec, system.contacts.n, integ.rec_w)
+    integ.begin(st, hist)
+    Kc, Cc = cut_springs(system, "bridge", p.C)
+    zg = p.C[integ.iface]
+    ii = np.ix_(integ.iface, integ.iface)
+    K, C = system.K.tocsr(), system.C.tocsr()
+    ref = (K[zg][:, p.F] @ st.u[p.F] + Kc[ii] @ st.u[zg]
+           + C[zg][:, p.F] @ st.v[p.F] + Cc[ii] @ st.v[zg])
+    np.testing.assert_allclose(integ.lam0, ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
+    assert np.array_equal(integ.lamB0, integ.lam0)
+    assert integ.work == 0.0 and integ.rate_work == 0.0 and integ.unconverged == 0
+
+
+# ----------------------------------------------------------------- recording
+@pytest.mark.parametrize("partition", ["bridge", "rail"])
+def test_the_history_is_the_subsystems_motion(partition) -> None:
+    """GC, ratio 4, every 5th DOF recorded, the same DOFs also in displacement only
+    (``rec_w``). At every window end the history's row is the full state (A's DOFs from A,
+    C's from B); inside a window C's rows are the cubic Hermite interpolation of B's two end
+    states (written out here: ``h00 = 2 t^3 - 3 t^2 + 1``...), its velocity that cubic's
+    derivative and its acceleration linear; the displacement-only record is the recorded
+    displacement. Measured: 1e-16 of the largest value (the same arithmetic up to order)."""
+    system = _system(**{"solver.coupling": "gc", "solver.partition": partition})
+    rec = np.arange(0, system.n, 5, dtype=np.int64)
+    integ = LagrangeMTS(system, rec)
+    integ.rec_w = rec.copy()
+    ends: list[State] = []
+    h = _quiet_run(integ, observer=lambda t, s: ends.append(s))
+    m, DT = integ.m, integ.DT
+    assert len(ends) == integ.n_windows and h.u.shape[0] == integ.n_out + 1
+    assert np.array_equal(h.w, h.u)
+    for w, s in enumerate(ends):
+        row = (w + 1) * m
+        for got, full in ((h.u, s.u), (h.v, s.v), (h.a, s.a)):
+            scale = np.abs(full[rec]).max()
+            np.testing.assert_allclose(got[row], full[rec], rtol=0, atol=1e-12 * scale)
+    # C's recorded DOFs inside the windows
+    cmask = np.isin(rec, integ.part.C)
+    assert cmask.sum() > 0 and (~cmask).sum() > 0
+    t = np.arange(1, m) / m
+    h00, h10 = 2 * t**3 - 3 * t**2 + 1, t**3 - 2 * t**2 + t
+    h01, h11 = -2 * t**3 + 3 * t**2, t**3 - t**2
+    d00, d10 = (6 * t**2 - 6 * t) / DT, 3 * t**2 - 4 * t + 1
+    d01, d11 = (-6 * t**2 + 6 * t) / DT, 3 * t**2 - 2 * t
+    for w in range(1, len(ends)):
+        s0, s1 = ends[w - 1], ends[w]
+        rows = slice(w * m + 1, (w + 1) * m)
+        c = rec[cmask]
+        u = (h00[:, None] * s0.u[c] + h10[:, None] * DT * s0.v[c] + h01[:, None] * s1.u[c]
+             + h11[:, None] * DT * s1.v[c])
+        v = (d00[:, None] * s0.u[c] + d10[:, None] * s0.v[c] + d01[:, None] * s1.u[c]
+             + d11[:, None] * s1.v[c])
+        a = (1 - t)[:, None] * s0.a[c] + t[:, None] * s1.a[c]
+        su = max(np.abs(s0.u[c]).max(), np.abs(s1.u[c]).max(), DT * np.abs(s0.v[c]).max(),
+                 DT * np.abs(s1.v[c]).max())
+        for got, ref, scale in ((h.u[rows][:, cmask], u, su), (h.v[rows][:, cmask], v, su / DT),
+                                (h.a[rows][:, cmask], a, np.abs(a).max())):
+            np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12 * scale)
+
+
+# ----------------------------------------------------------------- refusals, warnings, ends
+def test_the_history_is_cut_to_the_steps_asked_for() -> None:
+    """``t_end = 0.0302`` at ``dt = 1e-4``, ratio 4: 302 steps, 76 windows (304 fine steps
+    run), the history cut to the 303 rows of the steps asked for; the iterations one per
+    window."""
+    integ = _integ("ph", **{"solver.t_end": 0.0302})
+    h = _quiet_run(integ)
+    assert (integ.n_out, integ.n_windows, integ.n_steps, integ.n_rows) == (302, 76, 304, 304)
+    assert h.u.shape[0] == 303 and len(h.iterations) == 76
+
+
+@pytest.mark.parametrize("coupling", COUPLINGS)
+@pytest.mark.parametrize("max_iter", [1, 3])
+def test_windows_that_do_not_converge_are_counted_and_warned(coupling, max_iter) -> None:
+    """``tol = 0`` (set on the integrator: the case refuses it): no window converges, each
+    takes all its corrections: ``1 + max_iter`` A solves a fine step (GC) or A passes (PH,
+    conserving) in every one of the 75 windows, and the warning says so, whole."""
+    integ = _integ(coupling, **{"solver.max_iter": max_iter})
+    integ.s = integ.s.model_copy(update={"tol": 0.0})  # below the case's bound: a unit test
+    msg = (f"75 of 75 windows: the interface velocity of the '{coupling}' coupling did not "
+           f"reach solver.tol = 0 in solver.max_iter = {max_iter} corrections (the "
+           "wheels on the interface): raise max_iter, or lower solver.ratio")
+    with pytest.warns(UserWarning, match="^" + re.escape(msg) + "$") as rec:
+        h = integ.run()
+    assert len(rec) == 1 and integ.unconverged == 75
+    assert np.array_equal(h.iterations, np.full(75, 1 + max_iter))
+
+
+@pytest.mark.parametrize("coupling", COUPLINGS)
+def test_converged_windows_warn_nothing(coupling) -> None:
+    """``tol = 0.5``: the first correction meets it in every window: 2 passes (GC: 2 A solves
+    a fine step) each, no warning."""
+    integ = _integ(coupling, **{"solver.tol": 0.5, "solver.max_iter": 5})
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        h = integ.run()
+    assert integ.unconverged == 0
+    assert np.array_equal(h.iterations, np.full(75, 2))
+
+
+def test_counters_name_the_cut() -> None:
+    """The counters: A's own DOFs (the copies not counted) and the duplicated DOFs, whole
+    (bridge cut: 476 + 32 = 508, the system's DOFs; pads: 356 and 86); the steps asked for;
+    B's solves one a window plus one at setup."""
+    for partition, nf, ni in (("bridge", 476, 32), ("rail", 356, 86)):
+        integ = _integ("gc", partition)
+        h = _quiet_run(integ)
+        c = h.counters
+        assert (c["n_dof_fine"], c["n_interface"]) == (nf, ni)
+        assert c["n_dof_fine"] + c["n_dof_coarse"] == integ.sys.n == 508
+        assert c["n_steps"] == 300
+        assert c["solves"] == c["solves_fine"] + c["solves_coarse"]
+
+
+def test_a_diverged_subsystem_is_reported_with_its_step() -> None:
+    """``check``: a non-finite displacement in A names the fine step, in B the coarse one,
+    whole."""
+    integ = _integ("gc")
+    _quiet_run(integ)
+    sa, sc = integ.sa, integ.sc
+    integ.sa = State(np.full_like(sa.u, np.nan), sa.v, sa.a)
+    tail = r" s\) or check the case for a negative or huge parameter$"
+    with pytest.raises(SolverError, match=r"^the solution diverged at t = 0\.03 s: reduce "
+                                          r"solver\.ratio or solver\.dt \(now 0\.0001" + tail):
+        integ.check(0.03)
+    integ.sa = sa
+    integ.check(0.03)  # finite again
+    integ.sc = State(np.full_like(sc.u, np.inf), sc.v, sc.a)
+    with pytest.raises(SolverError, match=r"^the solution diverged at t = 0\.03 s: reduce "
+                                          r"solver\.ratio or solver\.dt \(now 0\.0004" + tail):
+        integ.check(0.03)
+    integ.sc = sc
+    integ.bufP = np.full_like(integ.bufP, np.nan)
+    with pytest.raises(SolverError, match=r"\(now 0\.0001 s\)"):
+        integ.check(0.03)
+
+
+@pytest.mark.parametrize("coupling", ["ph", "conserving"])
+def test_the_refusal_names_both_limits(coupling, monkeypatch) -> None:
+    """The size guard, whole, with each limit alone binding (lowered here): bridge cut, 32
+    interface DOFs, ratio 20: ``20 * 32^2 = 20480`` entries (0.16 MB) and ``0.5 * 400 *
+    32^3 = 6.6e6`` operations. GC keeps no such matrices: not refused."""
+    msg = (f"solver.coupling: {coupling!r} needs 20 interface matrices of 32 x 32 here "
+           "(0 MB, 6.6e+06 operations to set up): use 'gc', a smaller solver.ratio, or "
+           "partition 'bridge'")
+    system = _system(**{"solver.coupling": coupling, "solver.ratio": 20})
+    for op, setup in ((20479, 1e12), (1e12, 6.5e6)):
+        monkeypatch.setattr(gcmod, "MAX_OPERATOR", op)
+        monkeypatch.setattr(gcmod, "MAX_SETUP", setup)
+        with pytest.raises(CaseError, match="^" + re.escape(msg) + "$"):
+            LagrangeMTS(system, np.zeros(0, dtype=np.int64))
+    # at the limits exactly: accepted
+    monkeypatch.setattr(gcmod, "MAX_OPERATOR", 20480)
+    monkeypatch.setattr(gcmod, "MAX_SETUP", 0.5 * 400 * 32**3)
+    LagrangeMTS(system, np.zeros(0, dtype=np.int64))
+    monkeypatch.setattr(gcmod, "MAX_OPERATOR", 1.0)
+    monkeypatch.setattr(gcmod, "MAX_SETUP", 1.0)
+    LagrangeMTS(_system(**{"solver.coupling": "gc", "solver.ratio": 20}),
+                np.zeros(0, dtype=np.int64))
+
+
+# ----------------------------------------------------------------- the cut
+def test_the_pad_cut_springs_are_the_pads() -> None:
+    """Pad cut with other pads on the bridge (``k = 1e8``, ``c = 1e5``) than on the approaches
+    (the default 1.3e8, 1.5e5): the cut springs' terms on C are diagonal, on each sleeper
+    the pad of its stack (exact), and nothing on the other DOFs but the pad of a fixed rail
+    end (a spring to the ground, C's own: not duplicated)."""
+    base = load_case("default").with_updates({**SMALL, "solver.partition": "rail"})
+    layers = [lay.model_dump(exclude_none=True) for lay in base.track.bridge_layers]
+    layers[0] = dict(layers[0], k=1e8, c=1e5)
+    system = build_system(base.with_updates({"track.bridge_layers": layers}))
+    part, A, B, zpos, iface = dual_subsystems(system, "rail")
+    Kc, Cc = cut_springs(system, "rail", part.C)
+    for X, vals in ((Kc, {1e8, 1.3e8}), (Cc, {1e5, 1.5e5})):
+        X = sp.coo_matrix(X)
+        X.eliminate_zeros()
+        assert np.array_equal(X.row, X.col)  # diagonal
+        on = np.isin(X.row, iface)
+        assert set(np.round(X.data[on], 6)) == vals
+        assert (~on).sum() <= 2 and np.isin(np.round(X.data[~on], 6), list(vals)).all()
+        assert on.sum() == len(iface) == 86
+
+
+def test_the_bridge_cut_needs_the_bridge_first() -> None:
+    """``cut_springs`` on the bridge cut refuses C's DOFs in another order, whole."""
+    system = _system(**{"solver.coupling": "gc"})
+    part, *_ = dual_subsystems(system, "bridge")
+    with pytest.raises(AssertionError,
+                       match=r"^the bridge's DOFs are not the first of the structure$"):
+        cut_springs(system, "bridge", part.C[::-1].copy())
+
+
+def test_a_split_that_does_not_add_up_is_refused(monkeypatch) -> None:
+    """``dual_subsystems`` checks that A and B add up to the system's matrices (any cut
+    springs cancel in the sum: the check guards the split itself). With A's and B's matrices
+    embedded 1e-10 too large (relative) the split is refused, whole; 1e-13 is accepted (the
+    bound is 1e-12 of the largest entry)."""
+    system = _system(**{"solver.coupling": "gc"})
+    real = gcmod._embed
+    for excess, refused in ((1e-10, True), (1e-13, False)):
+        def scaled(X, rows, n, e=excess):  # noqa: ANN001, ANN202
+            return (1.0 + e) * real(X, rows, n)
+
+        monkeypatch.setattr(gcmod, "_embed", scaled)
+        if refused:
+            with pytest.raises(AssertionError, match=r"^the dual split does not add up to the "
+                                                     r"system's matrices$"):
+                dual_subsystems(system, "bridge")
+        else:
+            dual_subsystems(system, "bridge")
+    monkeypatch.undo()
+    # a massless copy takes no weight: A's load is zero on the copies, B keeps the deck's
+    part, A, B, zpos, iface = dual_subsystems(system, "bridge")
+    assert np.all(A.F[zpos] == 0.0) and np.array_equal(B.F, system.F[part.C])
+    assert A.M.nnz == sp.csr_matrix(A.M.toarray()).nnz  # no stored zeros left
+    assert A.K.nnz == sp.csr_matrix(A.K.toarray()).nnz
+
+
+# ----------------------------------------------------------------- checkpoints
+class _Capture:
+    """A checkpoint that keeps the payload saved before unit ``at`` (a deep copy, and the
+    snapshot as handed over)."""
+
+    every = 0.0
+
+    def __init__(self, at: int) -> None:
+        self.at, self.data, self.raw = at, None, None
+
+    def save(self, data) -> None:  # noqa: ANN001
+        if data["next_unit"] == self.at:
+            self.data = copy.deepcopy(data)
+            self.raw = data["integ"]
+
+
+def _long(coupling: str):  # noqa: ANN202
+    """Ratio 8, 0.06 s: 75 windows, 64 a block of geometry (512 fine steps)."""
+    system = _system(**{"solver.coupling": coupling, "solver.ratio": 8, "solver.t_end": 0.06})
+    rec = np.arange(0, system.n, 7, dtype=np.int64)
+    return system, rec
+
+
+@pytest.mark.parametrize("coupling", COUPLINGS)
+def test_a_resume_in_the_middle_of_a_block_changes_no_step(coupling) -> None:
+    """Saved before window 70 (in the second block of the fine steps' geometry, which the
+    resumed run computes again from its start), restored into a new integrator: the same
+    histories, passes, counters and interface work to the last bit as the run without a
+    stop. The snapshot holds the interface loads, the works and the unconverged count, and
+    its pass counts are a copy (the run goes on without changing them). A checkpoint of GC
+    or PH from before B's load and the rate work were kept (without ``lamB0`` and
+    ``rate_work``) resumes to the same histories, B's load A's last multiplier, the rate work
+    counted from the resume on (to 1e-12 of its size)."""
+    system, rec = _long(coupling)
+    integ = LagrangeMTS(system, rec)
+    ref = _quiet_run(integ)
+    assert (integ.m, integ.per_block, integ.n_windows) == (8, 64, 75)
+    cap = _Capture(70)
+    first = LagrangeMTS(system, rec)
+    _quiet_run(first, checkpoint=cap)
+    assert cap.data is not None
+    snap = cap.data["integ"]
+    assert set(snap) == {"sa", "sc", "lam0", "lamB0", "iters", "work", "rate_work",
+                         "unconverged", "fine", "coarse"}
+    assert snap["unconverged"] == 0 and (snap["iters"][:70] >= 2).all()
+    assert not snap["iters"][70:].any() and not cap.raw["iters"][70:].any()
+    assert snap["work"] != 0.0 and snap["rate_work"] != 0.0
+    again = LagrangeMTS(system, rec)
+    h = _quiet_run(again, resume=cap.data)
+    for x, y in ((h.u, ref.u), (h.v, ref.v), (h.a, ref.a), (h.P, ref.P),
+                 (h.iterations, ref.iterations)):
+        assert np.array_equal(x, y)
+    assert h.counters == ref.counters
+    assert (again.work, again.rate_work) == (integ.work, integ.rate_work)
+    assert np.array_equal(again.lam0, integ.lam0) and np.array_equal(again.lamB0, integ.lamB0)
+    if coupling == "conserving":
+        return
+    old = copy.deepcopy(cap.data)
+    del old["integ"]["lamB0"], old["integ"]["rate_work"]
+    late = LagrangeMTS(system, rec)
+    h2 = _quiet_run(late, resume=old)
+    for x, y in ((h2.u, ref.u), (h2.v, ref.v), (h2.iterations, ref.iterations)):
+        assert np.array_equal(x, y)
+    assert late.rate_work == pytest.approx(integ.rate_work - snap["rate_work"],
+                                           rel=1e-12, abs=1e-12 * abs(integ.rate_work))
+    assert late.rate_work != integ.rate_work
