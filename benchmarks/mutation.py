@@ -158,7 +158,7 @@ MODULES: dict[str, tuple[str, list[str]]] = {
         "tests/test_window.py::test_mts_on_the_window", "tests/core/test_mts_units.py"]),
     # the dual couplings (GC, PH, conserving)
     "gc": ("src/ttbs/integrate/gc.py", [
-        "tests/test_gc_ph.py", "tests/core/test_integrators.py"]),
+        "tests/test_gc_ph.py", "tests/core/test_integrators.py", "tests/core/test_gc_units.py"]),
     # the compiled kernels, mutated as Python (COMPILED: their @njit lines removed in the
     # scratch copy, numba's JIT off for the whole run): slow, the tests run at Python speed
     "kernels": ("src/ttbs/integrate/kernels.py", [
@@ -233,7 +233,7 @@ NEW_IN_13 = ("test_track_deck", "core/test_vehicles", "test_track_ends", "core/t
              "core/test_run_loop", "core/test_green_capacity", "core/test_track_lumps",
              "core/test_frame_ernst", "core/test_bridge_mass_checks",
              "core/test_window_integrator", "core/test_mts_units", "core/test_stepper_units",
-             "core/test_cable_stayed_build", "core/test_frame_edges")
+             "core/test_cable_stayed_build", "core/test_frame_edges", "core/test_gc_units")
 BEFORE = {name: [t for t in tests if not any(n in t for n in NEW_IN_13)]
           for name, (_, tests) in MODULES.items()}
 # slow tests left out of every selection (each over 5 s; the modules' fast tests cover them)

@@ -434,6 +434,30 @@ def test_the_pad_cut_springs_are_the_pads() -> None:
         assert on.sum() == len(iface) == 86
 
 
+def test_the_pad_cut_springs_of_the_3d_track_are_its_vertical_pads() -> None:
+    """The 3D track (two rails on sleeper beams over a 12 m spine girder, 6 m approaches),
+    pads ``k = 5e7``, ``c = 6e4``: the cut springs' terms on C are diagonal, the vertical
+    pad on each of the 78 duplicated sleeper seats (exact); the lateral pads hold the rails to
+    the ground and have no C-side terms (doubling them changes nothing on C)."""
+    section = {"E": 3.45e10, "G": 1.44e10, "A": 8.89, "Iy": 10.95, "Iz": 95.0, "J": 24.0,
+               "mass": 33900.0, "mass_polar": 4.0e5}
+    system = build_system(load_case({
+        "train": {"speed_kmh": 300.0, "vehicles": [{"type": "ice3-coach"}]},
+        "track": {"model": "layered3d", "approach": [6.0, 6.0],
+                  "pad": {"k": 5e7, "c": 6e4}},
+        "bridge": {"model": "girder3d", "spans": [12.0], "section": section},
+        "solver": {"method": "mts", "ratio": 4, "partition": "rail", "coupling": "gc",
+                   "t_end": 0.01}}))
+    part, A, B, zpos, iface = dual_subsystems(system, "rail")
+    Kc, Cc = cut_springs(system, "rail", part.C)
+    for X, val in ((Kc, 5e7), (Cc, 6e4)):
+        X = sp.coo_matrix(X)
+        X.eliminate_zeros()
+        assert np.array_equal(X.row, X.col)
+        assert np.isin(iface, X.row).all() and len(iface) == 78
+        np.testing.assert_allclose(X.data, val, rtol=1e-12)
+
+
 def test_the_bridge_cut_needs_the_bridge_first() -> None:
     """``cut_springs`` on the bridge cut refuses C's DOFs in another order, whole."""
     system = _system(**{"solver.coupling": "gc"})
