@@ -339,6 +339,30 @@ def test_windows_that_do_not_converge_are_counted_and_warned(coupling, max_iter)
     assert np.array_equal(h.iterations, np.full(75, 1 + max_iter))
 
 
+def test_a_resume_keeps_the_unconverged_count() -> None:
+    """GC, ``tol = 0`` (no window converges), saved before window 40 of 75 and resumed: the
+    40 unconverged windows before the stop are counted with the 35 after it (the warning
+    says 75 of 75, whole), and the histories are the run's without a stop."""
+    system = _system(**{"solver.coupling": "gc", "solver.max_iter": 1})
+    rec = np.arange(0, system.n, 7, dtype=np.int64)
+
+    def integ():  # noqa: ANN202
+        out = LagrangeMTS(system, rec)
+        out.s = out.s.model_copy(update={"tol": 0.0})
+        return out
+
+    ref = _quiet_run(integ())
+    cap = _Capture(40)
+    _quiet_run(integ(), checkpoint=cap)
+    assert cap.data["integ"]["unconverged"] == 40
+    msg = ("75 of 75 windows: the interface velocity of the 'gc' coupling did not reach "
+           "solver.tol = 0 in solver.max_iter = 1 corrections")
+    with pytest.warns(UserWarning, match="^" + re.escape(msg)):
+        h = integ().run(resume=cap.data)
+    for x, y in ((h.u, ref.u), (h.P, ref.P), (h.iterations, ref.iterations)):
+        assert np.array_equal(x, y)
+
+
 @pytest.mark.parametrize("coupling", COUPLINGS)
 def test_converged_windows_warn_nothing(coupling) -> None:
     """``tol = 0.5``: the first correction meets it in every window: 2 passes (GC: 2 A solves
@@ -359,6 +383,9 @@ def test_counters_name_the_cut() -> None:
         integ = _integ("gc", partition)
         h = _quiet_run(integ)
         c = h.counters
+        assert set(c) == {"factorizations", "solves", "contact_solves", "green_columns",
+                          "n_steps", "n_dof_fine", "n_dof_coarse", "solves_fine",
+                          "solves_coarse", "n_interface"}
         assert (c["n_dof_fine"], c["n_interface"]) == (nf, ni)
         assert c["n_dof_fine"] + c["n_dof_coarse"] == integ.sys.n == 508
         assert c["n_steps"] == 300
