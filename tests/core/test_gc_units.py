@@ -267,14 +267,20 @@ def test_the_first_multiplier_is_the_cut_springs_force() -> None:
 # ----------------------------------------------------------------- recording
 @pytest.mark.parametrize("partition", ["bridge", "rail"])
 def test_the_history_is_the_subsystems_motion(partition) -> None:
-    """GC, ratio 4, every 5th DOF recorded, the same DOFs also in displacement only
-    (``rec_w``). At every window end the history's row is the full state (A's DOFs from A,
-    C's from B); inside a window C's rows are the cubic Hermite interpolation of B's two end
-    states (written out here: ``h00 = 2 t^3 - 3 t^2 + 1``...), its velocity that cubic's
-    derivative and its acceleration linear; the displacement-only record is the recorded
-    displacement. Measured: 1e-16 of the largest value (the same arithmetic up to order)."""
+    """GC, ratio 4, every 5th DOF recorded and the first DOF of each subsystem, the same DOFs
+    also in displacement only (``rec_w``). At every window end the history's row is the full
+    state (A's DOFs from A, C's from B); inside a window C's rows are the cubic Hermite
+    interpolation of B's two end states (written out here: ``h00 = 2 t^3 - 3 t^2 + 1``...),
+    its velocity that cubic's derivative and its acceleration linear; the displacement-only
+    record is the recorded displacement. Measured: 1e-16 of the largest term (the same
+    arithmetic up to order)."""
     system = _system(**{"solver.coupling": "gc", "solver.partition": partition})
-    rec = np.arange(0, system.n, 5, dtype=np.int64)
+    probe = LagrangeMTS(system, np.zeros(0, dtype=np.int64))
+    p = probe.part
+    first_a = np.sort(np.concatenate([p.F, p.C[probe.iface]]))[0]  # A's first DOF
+    # every 5th DOF, C's first (C-local 0) and A's first (A-local 0: in F on the pad cut)
+    rec = np.unique(np.concatenate([np.arange(0, system.n, 5), [p.C[0], first_a]]))
+    assert (first_a in p.F) == (partition == "rail")
     integ = LagrangeMTS(system, rec)
     integ.rec_w = rec.copy()
     ends: list[State] = []
@@ -366,13 +372,13 @@ def test_a_resume_keeps_the_unconverged_count() -> None:
 @pytest.mark.parametrize("coupling", COUPLINGS)
 def test_converged_windows_warn_nothing(coupling) -> None:
     """``tol = 0.5``: the first correction meets it in every window: 2 passes (GC: 2 A solves
-    a fine step) each, no warning."""
+    a fine step) each, counted as integers, no warning."""
     integ = _integ(coupling, **{"solver.tol": 0.5, "solver.max_iter": 5})
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         h = integ.run()
     assert integ.unconverged == 0
-    assert np.array_equal(h.iterations, np.full(75, 2))
+    assert np.array_equal(h.iterations, np.full(75, 2)) and h.iterations.dtype == np.int64
 
 
 def test_counters_name_the_cut() -> None:
