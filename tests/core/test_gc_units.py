@@ -77,8 +77,8 @@ def test_the_interface_responses_are_newmark_steps_from_rest(partition) -> None:
     """PH's ``R_d`` (A, every ``d < m``) and ``W_B`` (B, one step) against Newmark's rule
     written out with dense matrices; the pad cut has 86 interface DOFs (three blocks of
     right-hand sides, the last one partial), the bridge cut 32 (one). ``R_0 = gamma / (beta
-    dt) S_A^-1`` on the copies. Measured: 2e-15 of the largest entry (bridge), 6e-13 (pads:
-    the inverse of the dense matrix)."""
+    dt) S_A^-1`` on the copies. Measured: 2.5e-15 (bridge) and 1.8e-15 (pads) of the largest
+    entry of ``R``, 3e-16 and 6e-16 of ``W_B``; the bound 1e-10 is round-off."""
     integ = _integ("ph", partition)
     s = integ.s
     assert len(integ.iface) == {"bridge": 32, "rail": 86}[partition]
@@ -101,7 +101,8 @@ def test_sym_is_the_symmetric_part() -> None:
 @pytest.mark.parametrize("partition", ["bridge", "rail"])
 def test_the_gc_solve_is_the_interface_matrix_of_each_fine_step(partition) -> None:
     """GC's ``(W_A + (j/m) W_B)^-1 r`` through the generalized eigen-decomposition against a
-    dense solve, for every ``j = 1..m``. Measured: 1e-14 relative (bridge), 1e-12 (pads)."""
+    dense solve, for every ``j = 1..m``. Measured: 1.2e-15 (bridge), 2.0e-15 (pads) of the
+    largest entry; the bound 1e-9 is round-off."""
     integ = _integ("gc", partition)
     r = np.random.default_rng(3).standard_normal(len(integ.iface))
     for j in range(1, integ.m + 1):
@@ -140,7 +141,8 @@ def test_the_window_solves_are_the_dense_window_systems(kind, partition) -> None
     """PH's recursion (``dlam_j = alpha_j + beta_j dlam_m``) and the conserving coupling's
     elimination (``L^-1``, ``H``) against a dense solve of the window system they stand for,
     at ratio 4 and ratio 5 (an odd ratio: the recursions' inner sums over two and more
-    terms). Measured: below 1e-12 relative."""
+    terms). Measured: 1.2e-15 to 2.0e-15 of the largest entry (PH and conserving, both cuts,
+    both ratios); the bound 1e-9 is round-off."""
     for ratio in (4, 5):
         integ = _integ(kind, partition, **{"solver.ratio": ratio})
         m, ni = integ.m, len(integ.iface)
@@ -199,8 +201,10 @@ def test_every_window_meets_its_interface_conditions(coupling) -> None:
     velocities alone: PH every fine step on B's final interpolated velocity; GC at ``T_m`` on
     B's final velocity; the conserving coupling ``v_z,j-1 + v_z,j = Q (v_B0 + v_Bm)`` at every
     fine step, the copies on B's interface displacement at the window end, and B's load the
-    mean rule (twice the trapezoidal mean less the start). Measured: equations 1e-9 of the
-    largest multiplier, conditions 1e-13 of the largest interface velocity."""
+    mean rule (twice the trapezoidal mean less the start). Measured: A's equation 1.8e-15 and
+    B's 1.3e-12 of the largest multiplier (bound 1e-8); the conditions 1.3e-10 (GC), 2.7e-12
+    (PH), 2.2e-10 (conserving) of the largest interface velocity (bound 3e-9: the tolerance
+    1e-9 is relative to each window's scale)."""
     integ = _integ(coupling, **{"solver.tol": 1e-9, "solver.max_iter": 50})
     rec = _windows(integ)
     h = _quiet_run(integ)
@@ -246,7 +250,7 @@ def test_the_first_multiplier_is_the_cut_springs_force() -> None:
     + C[z, F] v_F + Cc v_z`` (bridge cut, written out from the system's matrices and
     ``cut_springs``), for an arbitrary state (random ``u``, ``v``, ``a``: the copies are
     massless, so ``a`` does not enter); B's load at the start is the same (``lamB_0``).
-    Measured: 1e-16 relative."""
+    Measured: 1.5e-16 of the largest entry."""
     integ = _integ("conserving")
     system, p = integ.sys, integ.part
     rng = np.random.default_rng(5)
@@ -272,8 +276,8 @@ def test_the_history_is_the_subsystems_motion(partition) -> None:
     state (A's DOFs from A, C's from B); inside a window C's rows are the cubic Hermite
     interpolation of B's two end states (written out here: ``h00 = 2 t^3 - 3 t^2 + 1``...),
     its velocity that cubic's derivative and its acceleration linear; the displacement-only
-    record is the recorded displacement. Measured: 1e-16 of the largest term (the same
-    arithmetic up to order)."""
+    record is the recorded displacement. Measured: exactly 0 (the same arithmetic), bound
+    1e-12 of the largest term."""
     system = _system(**{"solver.coupling": "gc", "solver.partition": partition})
     probe = LagrangeMTS(system, np.zeros(0, dtype=np.int64))
     p = probe.part
