@@ -209,3 +209,23 @@ def test_windows_that_reach_max_iter_are_committed_and_counted() -> None:
     ref = MTSIntegrator(_system(**{"solver.coupling": "iterated"}),
                         np.zeros(0, dtype=np.int64)).run()
     assert len(h.time) == len(ref.time) == 1101
+
+
+def test_the_first_dofs_of_each_side_are_recorded_in_full_and_in_displacement(system) -> None:
+    """Recorded: F's and C's first DOFs (local index 0 on each side) and another of each, in
+    full and in displacement only (``rec_w``, the deck's twist and end rotations use it): the
+    displacement-only record equals the full record's displacement at every row (C's
+    interpolated inside a window the same way), each column moves, and the passes a window are
+    integers (one each for the staggered coupling)."""
+    integ = MTSIntegrator(system, np.zeros(0, dtype=np.int64))
+    p = integ.part
+    rec = np.array([p.F[0], p.C[0], p.F[len(p.F) // 2], p.C[len(p.C) // 2]], dtype=np.int64)
+    i = MTSIntegrator(system, rec)
+    i.rec_w = rec
+    h = i.run()
+    assert h.w.shape == h.u.shape == (1101, 4)
+    np.testing.assert_array_equal(h.w, h.u)
+    assert (np.abs(h.u[1:]).max(axis=0) > 0).all()
+    assert h.iterations.dtype == np.int64
+    if system.case.solver.coupling == "staggered":
+        assert (h.iterations == 1).all()
