@@ -229,3 +229,38 @@ def test_the_first_dofs_of_each_side_are_recorded_in_full_and_in_displacement(sy
     assert h.iterations.dtype == np.int64
     if system.case.solver.coupling == "staggered":
         assert (h.iterations == 1).all()
+
+
+def test_what_a_run_reports(system) -> None:
+    """The observer sees the time at each unit's end (``DT`` a window, ``group`` windows a
+    unit); the counters add F's and C's work (two factorizations; the solves F's plus C's);
+    the factors are F's and C's; a run of 1101 steps (not a multiple of the ratio 4: 276
+    windows) is cut to its 1102 instants; a state that is not finite stops the check with
+    the message that names the ratio and the step (F's ``dt``, C's ``DT``)."""
+    from ttbs.errors import SolverError
+
+    s = _system(**{"solver.coupling": system.case.solver.coupling,
+                   "solver.transfer": system.case.solver.transfer, "solver.t_end": 0.1101})
+    integ = MTSIntegrator(s, np.array([0], dtype=np.int64))
+    seen = []
+    h = integ.run(observer=lambda t, st: seen.append(t))
+    assert integ.n_windows == 276 and len(h.time) == 1102 and h.u.shape[0] == 1102
+    per_unit = integ.group * integ.DT
+    np.testing.assert_allclose(seen, per_unit * np.arange(1, integ.n_units + 1), rtol=1e-12)
+    c = h.counters
+    assert c["factorizations"] == 2
+    assert c["solves"] == c["solves_fine"] + c["solves_coarse"] and c["solves_coarse"] > 0
+    assert c["n_steps"] == 1101 and c["n_dof_fine"] + c["n_dof_coarse"] == s.n
+    assert set(h.factors) == {"_fine", "_coarse"}
+    bad = State(np.full(len(integ.part.F), np.nan), integ.sf.v, integ.sf.a)
+    integ.sf = bad
+    with pytest.raises(SolverError, match=r"^the solution diverged at t = 0\.125 s: reduce "
+                                          r"solver\.ratio or solver\.dt \(now 0\.0001 s\) or "
+                                          r"check the case for a negative or huge parameter$"):
+        integ.check(0.125)
+    integ.sf = State(np.zeros(len(integ.part.F)), integ.sf.v, integ.sf.a)
+    integ.bufP[:] = 0.0
+    integ.sc = State(np.full(len(integ.part.C), np.inf), integ.sc.v, integ.sc.a)
+    with pytest.raises(SolverError, match=r"^the solution diverged at t = 0\.25 s: reduce "
+                                          r"solver\.ratio or solver\.dt \(now 0\.0004 s\)"):
+        integ.check(0.25)
