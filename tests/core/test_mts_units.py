@@ -264,3 +264,24 @@ def test_what_a_run_reports(system) -> None:
     with pytest.raises(SolverError, match=r"^the solution diverged at t = 0\.25 s: reduce "
                                           r"solver\.ratio or solver\.dt \(now 0\.0004 s\)"):
         integ.check(0.25)
+
+
+def test_mts_refuses_a_case_without_a_coarse_side() -> None:
+    """A track without a bridge, cut at the deck: nothing for the coarse subsystem, refused
+    under ``bridge.model`` with the message whole (a case without a track is refused earlier,
+    by the case's own check, under ``solver.method``)."""
+    from ttbs.errors import CaseError
+
+    for upd, key, msg in (
+            ({"bridge": {"model": "none"}, "output.probes": [
+                {"name": "r", "x": 40.0, "on": "rail"}]}, "bridge.model",
+             "'mts' needs a bridge (or track layers) to put in the coarse subsystem"),
+            ({"track": {"model": "none"}}, "solver.method",
+             "'mts' needs a track (track.model = 'layered' or 'layered3d'): without one the "
+             "wheels touch the deck and the cut would move with the train; use 'uts'")):
+        with pytest.raises(CaseError) as exc:
+            system = build_system(load_case("default").with_updates({
+                **upd, "solver.method": "mts", "solver.ratio": 2,
+                "train.vehicles": [{"type": "ice3-coach", "count": 1}]}))
+            MTSIntegrator(system, np.zeros(0, dtype=np.int64))
+        assert (exc.value.key, exc.value.message) == (key, msg)
