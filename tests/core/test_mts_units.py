@@ -4,11 +4,10 @@ acceleration and a cubic, which the predictor and the Hermite interpolation repr
 exactly), the windows a unit (``single_windows``) changing no step, and a run saved and resumed
 in the middle of a block of geometry to the last bit, for both couplings."""
 
-import copy
-
 import numpy as np
 import pytest
 
+from tests.core.test_uts_units import _Capture  # the checkpoint that keeps one save
 from ttbs.case import load_case
 from ttbs.integrate.mts import MTSIntegrator, _hermite
 from ttbs.integrate.stepper import State
@@ -132,19 +131,6 @@ def test_single_windows_change_no_step(system) -> None:
     for x, y in ((ref.u, one.u), (ref.v, one.v), (ref.a, one.a), (ref.P, one.P),
                  (ref.iterations, one.iterations)):
         assert np.array_equal(x, y)
-
-
-class _Capture:
-    """A checkpoint that keeps a copy of the state saved before unit ``at``."""
-
-    every = 0.0
-
-    def __init__(self, at: int) -> None:
-        self.at, self.data = at, None
-
-    def save(self, data) -> None:  # noqa: ANN001
-        if data["next_unit"] == self.at:
-            self.data = copy.deepcopy(data)
 
 
 def test_a_resume_in_the_middle_of_a_block_changes_no_step(system) -> None:
