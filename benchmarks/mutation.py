@@ -161,9 +161,11 @@ MODULES: dict[str, tuple[str, list[str]]] = {
     "gc": ("src/ttbs/integrate/gc.py", [
         "tests/test_gc_ph.py", "tests/core/test_integrators.py", "tests/core/test_gc_units.py"]),
     # the compiled kernels, mutated as Python (COMPILED: their @njit lines removed in the
-    # scratch copy, numba's JIT off for the whole run): slow, the tests run at Python speed
-    "kernels": ("src/ttbs/integrate/kernels.py", [
-        "tests/core/test_fused_step.py", "tests/core/test_contact_solve.py"]),
+    # scratch copy, numba's JIT off for the whole run). The tests run at Python speed, so the
+    # selection is test_kernels.py alone (small arrays and a 12 m model, 27 s uncompiled);
+    # before issue 13 the kernels' tests were test_fused_step.py and test_contact_solve.py
+    # (their 60 m model takes over 10 minutes a run uncompiled)
+    "kernels": ("src/ttbs/integrate/kernels.py", ["tests/core/test_kernels.py"]),
     "ldl": ("src/ttbs/fem/ldl.py", ["tests/core/test_factor.py", "tests/test_solvers.py"]),
     # the integrator on the moving track window (the window itself: "window")
     "iwindow": ("src/ttbs/integrate/window.py", [
@@ -235,7 +237,8 @@ NEW_IN_13 = ("test_track_deck", "core/test_vehicles", "test_track_ends", "core/t
              "core/test_run_loop", "core/test_green_capacity", "core/test_track_lumps",
              "core/test_frame_ernst", "core/test_bridge_mass_checks",
              "core/test_window_integrator", "core/test_mts_units", "core/test_stepper_units",
-             "core/test_cable_stayed_build", "core/test_frame_edges", "core/test_gc_units")
+             "core/test_cable_stayed_build", "core/test_frame_edges", "core/test_gc_units",
+             "core/test_kernels")
 BEFORE = {name: [t for t in tests if not any(n in t for n in NEW_IN_13)]
           for name, (_, tests) in MODULES.items()}
 # slow tests left out of every selection (each over 5 s; the modules' fast tests cover them)

@@ -66,11 +66,17 @@ def _run(st: Stepper, fused: bool, extra: bool, steps: int) -> list:
 def test_the_compiled_step_is_the_python_step(name, extra, factor, monkeypatch) -> None:
     import ttbs.fem.factor
 
-    raw = {**BASE, **VARIANTS[name]}
-    monkeypatch.setattr(Stepper, "_fusable", Stepper._fusable)  # restored after the test
     if factor == "band":  # never try the sparse factor: the band stays
         monkeypatch.setattr(ttbs.fem.factor, "SPARSE_TRIAL_N", 10**12)
-    steps = 600  # 36 m at 300 km/h: the wheels cross some 150 rail elements
+    # 600 steps: 36 m at 300 km/h, the wheels cross some 150 rail elements
+    check_compiled_step({**BASE, **VARIANTS[name]}, factor, extra, 600, monkeypatch)
+
+
+def check_compiled_step(raw: dict, factor: str, extra: bool, steps: int,
+                        monkeypatch: pytest.MonkeyPatch) -> None:
+    """The compiled and the Python step of case ``raw`` over ``steps`` steps from a random
+    state (``extra``: with an extra load): the same states, forces and work counters."""
+    monkeypatch.setattr(Stepper, "_fusable", Stepper._fusable)  # restored after the test
     a = _stepper(raw)
     b = _stepper(raw)
     assert a.factor.kind == b.factor.kind == factor
@@ -153,6 +159,13 @@ def test_steps_in_one_call_are_the_steps_one_by_one(name, misses, monkeypatch) -
     the call resumes after adding them. It would catch a geometry, load or row taken at the
     wrong index after a resume, the moving forces' stencils dropped or the interface sum
     over the wrong steps."""
+    check_chunks({**BASE, **VARIANTS[name]}, misses, (600, 200, 7, 250), monkeypatch)
+
+
+def check_chunks(raw: dict, misses: bool, sizes: tuple[int, int, int, int],
+                 monkeypatch: pytest.MonkeyPatch) -> None:
+    """``run_steps`` in chunks against ``step`` a step at a time on case ``raw``; ``sizes``:
+    the steps, the prepared block, the chunk and the steps of the interface sum."""
     import scipy.sparse as sp
 
     from ttbs.integrate import kernels
@@ -169,19 +182,17 @@ def test_steps_in_one_call_are_the_steps_one_by_one(name, misses, monkeypatch) -
         return compiled(*args)
 
     monkeypatch.setattr(kernels, "fused_steps", counted)
-    raw = {**BASE, **VARIANTS[name]}
     a, b = _stepper(raw), _stepper(raw)
     assert a._fusable
     n, nc = a.n, a.contact.nc
     rng = np.random.default_rng(8)
     s0 = State(1e-5 * rng.normal(size=n), 1e-4 * rng.normal(size=n), 1e-3 * rng.normal(size=n))
-    steps, block, chunk = 600, 200, 7
+    steps, block, chunk, n_acc = sizes
     loads = rng.normal(size=(steps, n))
     rec = np.array([0, 3, n - 1, -1, n // 2], dtype=np.int64)
     wrec = np.array([1, -1, 2], dtype=np.int64)
     Ki = sp.random(4, n, density=0.01, random_state=1, format="csr")
     Ci = sp.random(4, n, density=0.01, random_state=2, format="csr")
-    n_acc = 250
 
     def rows() -> Rows:
         return Rows(np.zeros((steps, 5)), np.zeros((steps, 5)), np.zeros((steps, 5)),
@@ -274,13 +285,20 @@ def test_staggered_windows_in_one_call_are_the_windows_in_python(name, misses,
     the default case's whole run, 42,000 steps: 2e-15, 2e-12, 2e-11, 1e-13); bound 1e-9. It
     would catch the predictor's coefficients, the average transfer's impulse, a Hermite
     weight or a recorded column taken wrong in the kernel."""
+    check_mts_windows(BASE, 0.25, MTS_VARIANTS[name], misses, monkeypatch)
+
+
+def check_mts_windows(base: dict, t_end: float, variant: dict, misses: bool,
+                      monkeypatch: pytest.MonkeyPatch) -> None:
+    """MTS's compiled and Python staggered windows on case ``base`` over ``t_end`` (dt 1e-4)
+    with the MTS settings ``variant``: the same histories and counters."""
     from ttbs.integrate import mts as M
     from ttbs.integrate.contact import GreenCache
 
     if misses:
         monkeypatch.setattr(GreenCache, "reserve", lambda self, dofs: None)
-    raw = {**BASE, "solver": {**BASE["solver"], "t_end": 0.25, "dt": 1e-4, "method": "mts",
-                              "coupling": "staggered", **MTS_VARIANTS[name]}}
+    raw = {**base, "solver": {**base["solver"], "t_end": t_end, "dt": 1e-4, "method": "mts",
+                              "coupling": "staggered", **variant}}
     system = build_system(ttbs.load_case(raw))
     rec = record_plan(system).dofs
     a = M.MTSIntegrator(system, rec)

@@ -1,0 +1,287 @@
+"""The compiled kernels (``ttbs.integrate.kernels``) one by one, on small arrays, against the
+numpy expression each one stands for, written out here independently of the package (the
+Python path of the step calls the same kernels, so a test of the compiled step against the
+Python one cannot see a wrong kernel the two share).
+
+Every array is small (at most 40 DOFs), so these tests also run in a second at Python speed
+(``NUMBA_DISABLE_JIT=1``), which is how ``benchmarks/mutation.py`` mutates the kernels.
+Measured errors are round-off (sums in another order): 0 to 4e-16 of each largest magnitude;
+the bound is 1e-13 where not exact.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from tests.core.test_fused_step import (
+    MTS_VARIANTS,
+    check_chunks,
+    check_compiled_step,
+    check_mts_windows,
+)
+from ttbs.fem.factor import SPDFactor
+from ttbs.integrate import kernels
+from ttbs.integrate.stepper import Stepper
+
+TOL = 1e-13
+
+
+def _close(x: np.ndarray, y: np.ndarray) -> bool:
+    scale = max(np.abs(y).max(initial=0.0), 1e-300)
+    return bool(np.abs(np.asarray(x) - y).max(initial=0.0) <= TOL * scale)
+
+
+def _sym(n: int, seed: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    X = rng.normal(size=(n, n))
+    return X + X.T
+
+
+def test_capacitance_is_the_two_einsums_and_keeps_the_blocks_of_unchanged_pairs() -> None:
+    """``A = W^T S0^-1 H + A_vehicle + diag(1/kappa)`` over the stencils (``w = 3`` structure
+    entries a contact, a fourth column in ``W`` and ``Hw`` for the vehicle, which the kernel
+    must not read), then a second call after ``G`` changed in which only contact 1 moved: the
+    blocks of the pairs without contact 1 stay those of the old ``G`` (the cache), those with
+    it are read again, both halves of each mirror pair. It would catch a block gathered from
+    the wrong slot, a mirror written wrong, ``W`` and ``Hw`` swapped, ``A_vehicle`` or
+    ``1/kappa`` dropped or misplaced, and a stale or over-eager gather."""
+    rng = np.random.default_rng(1)
+    nc, w, ns = 3, 3, 11
+    G = _sym(ns, 2)
+    slots = rng.choice(ns, size=(nc, w), replace=False).astype(np.int64)
+    W = rng.normal(size=(nc, w + 1))
+    Hw = rng.normal(size=(nc, w + 1))
+    Av = rng.normal(size=(nc, nc))
+    ik = rng.uniform(1.0, 2.0, size=nc)
+    Gs = np.full((nc, w, nc, w), np.nan)  # every block must be written by the first call
+
+    def expect(Gblocks: np.ndarray) -> np.ndarray:
+        return (np.einsum("ia,iajb,jb->ij", W[:, :w], Gblocks, Hw[:, :w]) + Av
+                + np.diag(ik))
+
+    A = kernels.capacitance(G, slots, np.ones(nc, dtype=np.bool_), Gs, W, Hw, Av, ik)
+    G_old = G[slots[:, :, None, None], slots[None, None, :, :]]
+    assert np.array_equal(Gs, G_old)
+    assert _close(A, expect(G_old))
+    G2 = G + _sym(ns, 3)
+    changed = np.array([False, True, False])
+    A2 = kernels.capacitance(G2, slots, changed, Gs, W, Hw, Av, ik)
+    G_new = G2[slots[:, :, None, None], slots[None, None, :, :]]
+    want = G_old.copy()
+    want[1], want[:, :, 1] = G_new[1], G_new[:, :, 1]
+    assert np.array_equal(Gs, want)
+    assert _close(A2, expect(want))
+    assert not np.allclose(A2, expect(G_old))  # the change shows
+
+
+@pytest.mark.parametrize("max_band", [400, 0], ids=["band", "sparse-ldl"])
+def test_green_columns_are_the_inverse_at_the_occupied_slots(max_band: int) -> None:
+    """``green_columns`` for three new DOFs in slots 5, 0, 2 of a cache whose occupied slots
+    hold DOFs (one of them the ground, -1): ``G[occ, s] = G[s, occ] = inv(S)[dof, d]`` (zero
+    for the ground), nothing else written, with the banded and the sparse compiled factor.
+    It would catch a column put in the wrong slot, the row or the column half not written,
+    the unit vector not cleared between columns, or the ground not read as zero."""
+    n = 12
+    rng = np.random.default_rng(4)
+    B = rng.normal(size=(n, n)) * (np.abs(np.subtract.outer(range(n), range(n))) <= 2)
+    S = B @ B.T + n * np.eye(n)
+    f = SPDFactor(sp.csr_matrix(S), max_band=max_band)
+    assert f.kind == ("band" if max_band else "superlu")
+    Sinv = np.linalg.inv(S)
+    new = np.array([7, 3, 10], dtype=np.int64)
+    ss = np.array([5, 0, 2], dtype=np.int64)
+    occ = np.array([0, 1, 2, 4, 5], dtype=np.int64)
+    occ_dof = np.array([3, -1, 10, 6, 7], dtype=np.int64)  # slot 1: the ground
+    G = np.full((8, 8), -7.0)
+    kernels.green_columns(*f.compiled, new, ss, occ, occ_dof, G)
+    want = np.full((8, 8), -7.0)
+    ext = np.vstack([Sinv, np.zeros((1, n))])  # row -1: the ground
+    for d, s in zip(new, ss, strict=True):
+        want[occ, s] = ext[occ_dof, d]
+        want[s, occ] = ext[occ_dof, d]
+    assert _close(G, want)
+    assert np.array_equal(G == -7.0, want == -7.0)  # slots 3, 6, 7 untouched
+
+
+def test_stencil_dot_and_the_stencil_forces_skip_the_ground() -> None:
+    """``stencil_dot = (W * [y, 0][D]).sum(1)`` and ``minus_stencil_forces = b -
+    bincount(D, Hw P)[:n]``, with stencils sharing DOFs and reaching the ground (``D = n``).
+    It would catch the ground read as a DOF, a shared DOF's forces not summed, or a sign."""
+    rng = np.random.default_rng(5)
+    n, nc, k = 9, 4, 5
+    D = rng.integers(0, n + 1, size=(nc, k)).astype(np.int64)
+    D[0, 0] = D[1, 2] = n
+    D[2, 1] = D[3, 3] = 4
+    W = rng.normal(size=(nc, k))
+    y = rng.normal(size=n)
+    ext = np.append(y, 0.0)
+    assert _close(kernels.stencil_dot(W, D, y), (W * ext[D]).sum(axis=1))
+    b, P = rng.normal(size=n), rng.normal(size=nc)
+    want = b - np.bincount(D.ravel(), (W * P[:, None]).ravel(), minlength=n + 1)[:n]
+    got = kernels.minus_stencil_forces(b, D, W, P)
+    assert _close(got, want)
+    assert not np.shares_memory(got, b)
+
+
+def _mats(n: int, seed: int, sym: bool) -> tuple[sp.csr_matrix, ...]:
+    rng = np.random.default_rng(seed)
+    out = []
+    for i in range(3):
+        X = sp.random(n, n, density=0.25, random_state=seed + i, format="csr")
+        X = X + X.T if sym else X
+        out.append(sp.csr_matrix(X + sp.diags(rng.uniform(1, 2, n))))
+    K, M, C = out
+    if sym:  # a row and column with no stiffness and no damping but mass: K's diagonal 0
+        keep = sp.diags(np.where(np.arange(n) == 3, 0.0, 1.0))
+        K, C = (sp.csr_matrix(keep @ X @ keep) for X in (K, C))
+        K.eliminate_zeros()
+        C.eliminate_zeros()
+    return K, M, C
+
+
+@pytest.mark.parametrize("sym", [True, False], ids=["symmetric", "general"])
+def test_newmark_residual_is_the_three_products(sym: bool) -> None:
+    """``newmark_residual`` with ``residual_operator``: ``r = F - K u - M pa - C pv``,
+    ``pa = -v/(b dt) - (1/(2b) - 1) a``, ``pv = -(g/b - 1) v - dt (g/(2b) - 1) a``, at
+    ``beta = 0.3025, gamma = 0.6`` (no coefficient 0 or 1) on random sparse matrices of 40
+    DOFs, symmetric (with a DOF of zero stiffness, so that a stored zero diagonal is read) and
+    not. It would catch a predictor's coefficient, an entry of the union pattern lost or
+    doubled (the mirror of the upper triangle), the diagonal skipped or counted twice."""
+    n = 40
+    K, M, C = _mats(n, 7 if sym else 8, sym)
+    b_, g_, dt = 0.3025, 0.6, 1e-3
+    c = np.array([b_ * dt, 0.5 / b_ - 1.0, g_ / b_ - 1.0, dt * (0.5 * g_ / b_ - 1.0)])
+    R = kernels.residual_operator(K, M, C, c)
+    assert R[-1] is sym
+    rng = np.random.default_rng(9)
+    F, u, v, a = (rng.normal(size=n) for _ in range(4))
+    pa = -v / (b_ * dt) - (0.5 / b_ - 1.0) * a
+    pv = -(g_ / b_ - 1.0) * v - dt * (0.5 * g_ / b_ - 1.0) * a
+    Kd, Md, Cd = (X.toarray() for X in (K, M, C))
+    r, gpv, gpa = kernels.newmark_residual(F, *R, u, v, a, c)
+    assert _close(gpa, pa) and _close(gpv, pv)
+    want = F - Kd @ u - Md @ pa - Cd @ pv
+    scale = max(np.abs(Kd @ u).max(), np.abs(Md @ pa).max(), np.abs(Cd @ pv).max())
+    assert np.abs(r - want).max() <= TOL * scale
+
+
+def test_the_residual_operator_keeps_the_upper_triangle_of_symmetric_matrices_only() -> None:
+    """The operator's arrays: for symmetric ``K, M, C`` the upper triangle of their union
+    pattern with every diagonal entry first in its row (stored even where all three are 0),
+    int64 row pointers and int32 columns, ``X3[:, 0] = K``, ``X3[:, 1] = M/(b dt) +
+    (g/b - 1) C``, ``X3[:, 2] = (1/(2b) - 1) M + dt (g/(2b) - 1) C`` on it; an asymmetry of
+    1e-12 of the largest entry makes it general (every entry kept), one of 1e-14 does not.
+    It would catch the symmetry bound, the triangle or the coefficients taken wrong."""
+    n = 6
+    K = sp.csr_matrix(np.diag([2.0, 0, 3, 4, 5, 6]) + np.diag([1.0] * 5, 1)
+                      + np.diag([1.0] * 5, -1))
+    M = sp.csr_matrix(np.diag(np.arange(1.0, n + 1)))
+    C = sp.csr_matrix(([0.5, 0.5], ([0, 4], [4, 0])), shape=(n, n))
+    c = np.array([0.25e-3, 1.0, 1.0, -0.5e-3])
+    Rp, Ri, X3, sym = kernels.residual_operator(K, M, C, c)
+    assert sym is True and Rp.dtype == np.int64 and Ri.dtype == np.int32
+    for r in range(n):
+        cols = Ri[Rp[r]:Rp[r + 1]]
+        assert cols[0] == r and np.all(cols[1:] > r)
+    dense = np.zeros((n, n, 3))
+    for r in range(n):
+        for q in range(Rp[r], Rp[r + 1]):
+            dense[r, Ri[q]] = X3[q]
+    Kd, Md, Cd = K.toarray(), M.toarray(), C.toarray()
+    up = np.triu(np.ones((n, n)))
+    assert np.array_equal(dense[:, :, 0], np.triu(Kd) * up)
+    assert _close(dense[:, :, 1], np.triu(Md / c[0] + c[2] * Cd))
+    assert _close(dense[:, :, 2], np.triu(c[1] * Md + c[3] * Cd))
+    assert Rp[-1] == n + 5 + 1  # 6 diagonals (K[1, 1] = 0 kept), 5 + 1 above
+    for eps, want in ((1e-12, False), (1e-14, True)):
+        Kx = K.tolil()
+        Kx[0, 1] += eps * 6.0
+        assert kernels.residual_operator(Kx.tocsr(), M, C, c)[-1] is want
+
+
+def test_add_pair_products_is_q_plus_sign_k_u_plus_c_v() -> None:
+    """``add_pair_products = q + sign (K u + C v)`` on rectangular CSR matrices (4 x 15, rows
+    of ``K`` and ``C`` with different patterns, one row empty), ``q`` left as it was. It would
+    catch ``K`` read with ``C``'s pattern, ``u`` and ``v`` swapped or the sign lost."""
+    rng = np.random.default_rng(11)
+    K = sp.random(4, 15, density=0.3, random_state=3, format="csr")
+    C = sp.random(4, 15, density=0.3, random_state=4, format="csr")
+    K = sp.csr_matrix(sp.diags([1.0, 1.0, 0.0, 1.0]) @ K)
+    K.eliminate_zeros()
+    assert K.indptr[3] == K.indptr[2]  # row 2 empty
+    q, u, v = rng.normal(size=4), rng.normal(size=15), rng.normal(size=15)
+    q0 = q.copy()
+    for sign in (-1.0, 2.0):
+        got = kernels.add_pair_products(q, sign, K.indptr, K.indices, K.data, C.indptr,
+                                        C.indices, C.data, u, v)
+        assert _close(got, q0 + sign * (K @ u + C @ v))
+    assert np.array_equal(q, q0)
+
+
+# -- the step kernels on a small model ---------------------------------------------------------
+# tests/core/test_fused_step.py holds the step kernels (fused_steps, mts_windows) to the Python
+# path on a 60 m model over 600 steps; the same checks here on a 12 m model (a 6 m span, a
+# 6 m vehicle of four wheelsets) over fewer steps, small enough to run at Python speed
+
+SMALL_VEHICLE = {"type": "ice3-coach", "length": 6.0, "bogie_half_spacing": 1.5,
+                 "half_wheelbase": 0.6}
+SMALL = {"train": {"speed_kmh": 300.0, "vehicles": [SMALL_VEHICLE]},
+         "track": {"model": "layered", "approach": [3.0, 3.0]},
+         "bridge": {"model": "beam", "spans": [6.0], "EI": 1e10, "mass": 1e4,
+                    "mass_includes_track": False},
+         "irregularity": {"model": "harmonic", "amplitude": 1e-3, "wavelength": 3.0},
+         "solver": {"dt": 5e-4, "t_end": 0.08}}
+SMALL_VARIANTS = {
+    "vehicles": {},
+    "contact-dashpot": {"contact": {"model": "rigid"},
+                        "train": {"speed_kmh": 300.0, "vehicles": [
+                            {"type": "sprung-mass", "mass": 5e3, "stiffness": 1e6,
+                             "damping": 1e4, "length": 1.0}]}},
+    "moving-forces": {"train": {"speed_kmh": 300.0, "vehicles": [
+        {"type": "moving-force", "axles": [{"offset": 0.0, "load": 1e5},
+                                           {"offset": 2.5, "load": 1e5}], "length": 3.0}]}},
+}
+
+
+@pytest.mark.parametrize("factor", ["superlu", "band"])
+@pytest.mark.parametrize("extra", [False, True], ids=["plain", "extra-load"])
+@pytest.mark.parametrize("name", list(SMALL_VARIANTS))
+def test_the_compiled_step_is_the_python_step_on_a_small_model(name, extra, factor,
+                                                               monkeypatch) -> None:
+    """``Stepper.step`` compiled (``kernels.fused_steps``) and in Python, from a random state,
+    over 150 steps of 5e-4 s (the wheels cross some 10 rail elements): the same states,
+    contact forces and work counters (measured: 1e-16 to 1e-14 of each largest magnitude;
+    bound 1e-11, as in ``test_fused_step.py``). It would catch any term of the fused step's
+    arithmetic taken wrong: the residual's start, the moving forces' stencils, the contact's
+    gap, dashpot and slope terms, the forces taken off, the new state."""
+    import ttbs.fem.factor
+
+    monkeypatch.setattr(ttbs.fem.factor, "SPARSE_TRIAL_N", 0 if factor == "superlu" else 10**12)
+    check_compiled_step({**SMALL, **SMALL_VARIANTS[name]}, factor, extra, 150, monkeypatch)
+
+
+@pytest.mark.parametrize("misses", [False, True], ids=["reserved", "misses-inside"])
+@pytest.mark.parametrize("name", list(SMALL_VARIANTS))
+def test_steps_in_one_call_are_the_steps_one_by_one_on_a_small_model(name, misses,
+                                                                      monkeypatch) -> None:
+    """``test_fused_step.py``'s chunked ``run_steps`` against ``step`` on the small model: 150
+    steps in prepared blocks of 50, chunks of 7, the interface sum over the first 60 (measured:
+    equal to the last bit; bound 1e-13). It would catch a geometry, load or recorded row
+    taken at the wrong index (after a resume from a missing slot too), the recorded ground
+    not zero, or the interface sum over the wrong steps or with a wrong sign."""
+    monkeypatch.setattr(Stepper, "_fusable", Stepper._fusable)  # restored after the test
+    check_chunks({**SMALL, **SMALL_VARIANTS[name]}, misses, (150, 50, 7, 60), monkeypatch)
+
+
+@pytest.mark.parametrize("misses", [False, True], ids=["reserved", "misses"])
+@pytest.mark.parametrize("name", list(MTS_VARIANTS))
+def test_staggered_windows_in_one_call_are_the_windows_in_python_on_a_small_model(
+        name, misses, monkeypatch) -> None:
+    """``test_fused_step.py``'s compiled MTS windows (``kernels.mts_windows``) against the
+    windows in Python on the small model over 0.02 s (200 fine steps of 1e-4 s): the same
+    histories and counters (measured: 1e-15 to 1e-12 of each largest magnitude; bound 1e-9).
+    It would catch the predictor's coefficients, the average transfer's impulse, a Hermite
+    weight, C's recorded columns or a fall-back window taken wrong in the kernel."""
+    check_mts_windows(SMALL, 0.02, MTS_VARIANTS[name], misses, monkeypatch)
