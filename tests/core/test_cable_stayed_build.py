@@ -710,9 +710,16 @@ def test_the_bounds_of_the_refusals() -> None:
 
 def test_a_sagging_deck_warns() -> None:
     """A deck of ``Iy`` = 0.001 m^4 sags 0.417 m between its anchorages: more than main_span /
-    5000 = 0.02 m, a warning with both numbers; the default deck does not warn."""
+    5000 = 0.02 m, a warning with both numbers, attributed to the line that called the
+    generator (``stacklevel=2``: this file); the default deck does not warn. Under mutmut the
+    generator is called through its trampoline, one frame more, so the frame is not checked
+    there (the two ``stacklevel`` mutants were checked by hand against this test)."""
+    import ttbs.model.bridges3d as b3
+
     with pytest.warns(UserWarning) as rec:
-        sub = small(deck_section={"Iy": 0.001})
+        sub = cable_stayed_bridge(**SMALL, deck_section={"Iy": 0.001})
+    if not hasattr(b3, "x_cable_stayed_bridge__mutmut_orig"):  # not under mutmut
+        assert [w.filename for w in rec] == [__file__]
     assert [str(w.message) for w in rec] == [
         "cable-stayed bridge: the dead-load deck deflection 0.417 m exceeds main_span / 5000 = "
         "0.02 m (refine the mesh or stiffen the deck)"]
@@ -841,3 +848,62 @@ def test_levels_of_many_decimals(shape) -> None:
     assert (shape == "single") != (round(28 - 7 / 3 - 4, 6) in z)
     assert [e[0] for e in t["elements"]] == list(range(1, len(t["elements"]) + 1))
     assert [n[0] for n in t["nodes"]] == list(range(1, len(t["nodes"]) + 1))
+
+
+@pytest.mark.parametrize("kw", [{}, {"cable_section": UNIFORM}], ids=["sized", "uniform"])
+def test_tensions_that_do_not_hold_the_deck_are_refused(kw, monkeypatch) -> None:
+    """The checks after the tensions' solve, on tensions made wrong on purpose (the solve of
+    the stays' conditions wrapped so that it returns its ``T`` scaled or one entry replaced):
+    the conditions' residual is then ``delta max|b|`` exactly (``b`` the right-hand side the
+    solve was given: the conditions are linear in ``T``, with the sized stays' mass ``rho
+    T / sigma`` too). A residual of 3e-6 of the dead-load state's largest displacement
+    (``dead_load_check``'s, 0.05 to 0.3 m here, so the bound's 1e-3 m floor is not what
+    decides) is refused, message whole; 0.3e-6 is accepted, ``anchorage_residual`` that value
+    (measured to 1e-6 of it). A tension of exactly 0 is refused as compression (the stay's
+    name and place whole); one of 0.5 N passes that check (a tension) and is refused as not
+    holding the deck. No layout was found whose conditions conflict by themselves (the A
+    tower's shared anchorage gives two equal, consistent rows), so the refusals are reached
+    this way. It would catch the bound's factor, its scale or floor, ``T <= 0`` as ``< 0`` or
+    ``<= 1``, and either message."""
+    import re
+
+    sub = small(**kw)
+    scale = float(np.abs(dead_load_check(sub).uf).max())
+    assert 1e-3 < scale < 0.3
+    lstsq = np.linalg.lstsq
+    seen: dict[str, float] = {}
+
+    def wrong(delta: float, entry: tuple[int, float] | None = None):
+        def solve(A, b, rcond=None):  # noqa: ANN001, ANN202
+            T, *rest = lstsq(A, b, rcond=rcond)
+            seen["b"] = float(np.abs(b).max())
+            T = T * (1.0 + delta)
+            if entry is not None:
+                T[entry[0]] = entry[1]
+            return (T, *rest)
+        return solve
+
+    monkeypatch.setattr(np.linalg, "lstsq", wrong(0.0))
+    assert small(**kw).info["anchorage_residual"] < 1e-11 * scale
+    bmax = seen["b"]
+    monkeypatch.setattr(np.linalg, "lstsq", wrong(3e-6 * scale / bmax))
+    with pytest.raises(ValueError) as err:
+        small(**kw)
+    m = re.fullmatch(r"the dead-load conditions cannot all hold \(residual (\S+) m\): two stays "
+                     r"share one condition; change the layout", str(err.value))
+    assert m is not None, str(err.value)
+    assert float(m.group(1)) == pytest.approx(3e-6 * scale, rel=5e-3)  # 3 digits printed
+    monkeypatch.setattr(np.linalg, "lstsq", wrong(0.3e-6 * scale / bmax))
+    assert small(**kw).info["anchorage_residual"] == pytest.approx(0.3e-6 * scale, rel=1e-4)
+    monkeypatch.setattr(np.linalg, "lstsq", wrong(0.0, (2, 0.0)))
+    with pytest.raises(ValueError) as err:
+        small(**kw)
+    assert {k: sub.info["stays"][2][k] for k in ("tower", "side", "plane_y", "x")} == {
+        "tower": 1, "side": "main", "plane_y": 10.0, "x": 85.0}
+    assert str(err.value) == (
+        "the dead-load state needs stay 2 (tower 1, main span, plane y = 10, deck x = 85.00 m) "
+        "in compression (T = 0 N): 1 stay(s) cannot hold the deck level; change the layout "
+        "(first_stay, spans, supports)")
+    monkeypatch.setattr(np.linalg, "lstsq", wrong(0.0, (2, 0.5)))
+    with pytest.raises(ValueError, match=r"^the dead-load conditions cannot all hold"):
+        small(**kw)

@@ -79,7 +79,8 @@ def test_a_member_along_y_takes_the_vertical_orientation() -> None:
 def test_a_vecxz_parallel_to_its_member_at_any_scale_is_refused() -> None:
     """A vertical beam (node 2 to a node 5 m above it) with ``vecxz = [1e-4, 0, 1e3]``: 1e-7
     rad from the member, parallel within the 1e-6 rad of the test whatever its length: refused
-    (the message whole); ``[1e-2, 0, 1]`` (1e-2 rad) is accepted."""
+    (the message whole); ``[1e-2, 0, 1]`` (1e-2 rad) is accepted, and so is a vector at exactly
+    1e-6 (the bound is strict)."""
     def frame(vecxz):  # noqa: ANN001, ANN202
         sec = {**BOX, "name": "post", "vecxz": vecxz}
         return frame_bridge(**{**BASE, "nodes": [*N3, (5, 10.0, 0.0, 5.0)],
@@ -88,6 +89,11 @@ def test_a_vecxz_parallel_to_its_member_at_any_scale_is_refused() -> None:
                                "supports": [{"node": 1}, {"node": 3}, {"node": 5}]})
 
     assert frame([1e-2, 0.0, 1.0]).n > 0
+    # exactly at the bound: the sine of [a, 0, 1] with the member (0, 0, 1) is 1e-6 to the
+    # last bit for this a (found by search); the test is ``< 1e-6``, so it is accepted
+    at = np.array([1.0000000000005e-06, 0.0, 1.0])
+    assert np.linalg.norm(np.cross(at / np.linalg.norm(at), [0.0, 0.0, 1.0])) == 1e-6
+    assert frame(list(at)).n > 0
     with pytest.raises(CaseError) as exc:
         frame([1e-4, 0.0, 1e3])
     assert (exc.value.key, exc.value.message) == (
