@@ -195,7 +195,7 @@ def test_singular_raises(path):
         SPDFactor(A.tocsr(), **kw)
 
 
-def test_a_sparse_band_takes_the_sparse_factor():
+def test_a_sparse_band_takes_the_sparse_factor(superlu_only):
     """A tree inside a band (a rail on sleepers: each sleeper's stack hangs off one rail
     node, numbered far from it): the band holds mostly zeros, the sparse ``L D L^T`` of
     SuperLU few entries. ``SPDFactor`` keeps the sparse factor, and its compiled vector solve

@@ -17,6 +17,8 @@ import pytest
 import scipy.sparse as sp
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
+import ttbs.fem.factor
+from tests.core.test_fused_step import FACTORS
 from ttbs.errors import SolverError
 from ttbs.fem.factor import SPDFactor, available_backends
 from ttbs.fem.ldl import factor_solve
@@ -89,7 +91,7 @@ def test_refusals_compared_whole() -> None:
         SPDFactor(A.tocsr())
 
 
-def test_the_band_limit_and_a_given_backend() -> None:
+def test_the_band_limit_and_a_given_backend(superlu_only) -> None:
     """A band is factorized as a band up to ``max_band`` (400 by default) included: a
     tridiagonal matrix (band 1) takes the band with ``max_band = 1``, the sparse factor with
     0, and the sparse factor whenever a backend is given; a 450-DOF matrix with every entry
@@ -129,7 +131,7 @@ def test_a_given_order_must_be_strictly_better() -> None:
 
 
 @pytest.mark.parametrize("n", [63, 64])
-def test_the_sparse_trial_from_64_dofs_on_a_star(n: int) -> None:
+def test_the_sparse_trial_from_64_dofs_on_a_star(n: int, superlu_only) -> None:
     """A star of 63 nodes stays banded (below the trial's order); one of 64 takes the sparse
     factor, whose solve reads ``3 n - 2`` = 190 entries against the band's 33 x 64, with the
     fill ``4 n - 2`` = 254 (closed forms above); one factorization either way. Exact.
@@ -156,25 +158,32 @@ def test_pivots_below_one_are_positive_too() -> None:
     assert np.abs(f.solve(b) - x).max() <= 4e-15 * np.abs(x).max()
 
 
-@pytest.mark.parametrize("kind", ["band", "superlu"])
-def test_the_compiled_factor_solves_as_the_factor(kind: str) -> None:
+@pytest.mark.parametrize("kind", FACTORS)
+def test_the_compiled_factor_solves_as_the_factor(kind: str, superlu_only, monkeypatch) -> None:
     """The arrays of ``SPDFactor.compiled`` through the compiled solve
     (``ttbs.fem.ldl.factor_solve``) give the dense solution, for the band (a tridiagonal
-    matrix) and for the sparse ``L D L^T`` (a star of 64). Measured: 2.5e-16 and 3.6e-16 of
-    the solution; tolerance 1e-15.
+    matrix) and for the sparse ``L D L^T`` (a star of 64) of SuperLU and, where scikit-sparse
+    is installed, of CHOLMOD; ``solve`` of a vector and of a block of 3 too. Measured: 2.5e-16
+    and 3.6e-16 of the solution (CHOLMOD: 2.2e-16); tolerance 1e-15.
 
     Catches: the compiled tuple lost, its kind flag wrong (the sparse factor solved as a
     band), its band array or its empty index arrays of the wrong type."""
+    if kind == "cholmod":
+        monkeypatch.setattr(ttbs.fem.factor, "available_backends", lambda: ["cholmod"])
     A = _tridiagonal(30) if kind == "band" else _star(64)
     f = SPDFactor(A)
     assert f.kind == kind and f.compiled is not None
     b = np.linspace(-1.0, 2.0, A.shape[0])
     x = np.linalg.solve(A.toarray(), b)
+    B = np.column_stack([b, b[::-1], np.ones_like(b)])
+    X = np.linalg.solve(A.toarray(), B)
+    assert np.abs(f.solve(b) - x).max() <= 1e-15 * np.abs(x).max()
+    assert np.abs(f.solve(B) - X).max() <= 1e-15 * np.abs(X).max()
     got = factor_solve(*f.compiled, b)
     assert np.abs(got - x).max() <= 1e-15 * np.abs(x).max()
 
 
-def test_a_block_of_no_column_and_of_integers() -> None:
+def test_a_block_of_no_column_and_of_integers(superlu_only) -> None:
     """On the sparse path an ``(n, 0)`` block solves to an ``(n, 0)`` float block, and an
     integer block of 3 columns to the float solution. Measured: 6.0e-16; tolerance 2e-15.
 
@@ -213,7 +222,7 @@ def _grid(nx: int, ny: int) -> sp.csr_matrix:
 
 
 @pytest.mark.parametrize(("nx", "kind"), [(14, "band"), (15, "superlu")])
-def test_the_band_or_sparse_choice_at_its_margin(nx: int, kind: str) -> None:
+def test_the_band_or_sparse_choice_at_its_margin(nx: int, kind: str, superlu_only) -> None:
     """The rule of the module: the sparse factor is kept when its solve reads fewer entries
     than the band stores, ``(band + 1) n``. A 14 x 20 grid (band 14: 4200 stored) has a
     sparse solve of 4284 reads: the band; a 15 x 20 grid (band 15: 4800) one of 4660: the

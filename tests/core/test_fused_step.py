@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 import ttbs
+from tests.conftest import HAS_CHOLMOD
 from ttbs.integrate.stepper import State, Stepper
 from ttbs.integrate.uts import UTSIntegrator
 from ttbs.model.system import build_system
@@ -60,14 +61,29 @@ def _run(st: Stepper, fused: bool, extra: bool, steps: int) -> list:
     return out
 
 
-@pytest.mark.parametrize("factor", ["superlu", "band"])
-@pytest.mark.parametrize("extra", [False, True], ids=["plain", "extra-load"])
-@pytest.mark.parametrize("name", list(VARIANTS))
-def test_the_compiled_step_is_the_python_step(name, extra, factor, monkeypatch) -> None:
+# the factors a compiled step solves with: the band, SuperLU's L D L^T, CHOLMOD's (installed)
+SPARSE_FACTORS = ["superlu", pytest.param("cholmod", marks=pytest.mark.skipif(
+    not HAS_CHOLMOD, reason="scikit-sparse (CHOLMOD) is not installed"))]
+FACTORS = ["band", *SPARSE_FACTORS]
+
+
+def use_factor(factor: str, monkeypatch: pytest.MonkeyPatch, trial_n: int = 64) -> None:
+    """Make the steppers built next factorize as ``factor``: the band (the sparse trial never
+    made) or the sparse trial from ``trial_n`` DOFs with ``factor`` the one sparse backend."""
     import ttbs.fem.factor
 
     if factor == "band":  # never try the sparse factor: the band stays
         monkeypatch.setattr(ttbs.fem.factor, "SPARSE_TRIAL_N", 10**12)
+        return
+    monkeypatch.setattr(ttbs.fem.factor, "SPARSE_TRIAL_N", trial_n)
+    monkeypatch.setattr(ttbs.fem.factor, "available_backends", lambda: [factor])
+
+
+@pytest.mark.parametrize("factor", FACTORS)
+@pytest.mark.parametrize("extra", [False, True], ids=["plain", "extra-load"])
+@pytest.mark.parametrize("name", list(VARIANTS))
+def test_the_compiled_step_is_the_python_step(name, extra, factor, monkeypatch) -> None:
+    use_factor(factor, monkeypatch)
     # 600 steps: 36 m at 300 km/h, the wheels cross some 150 rail elements
     check_compiled_step({**BASE, **VARIANTS[name]}, factor, extra, 600, monkeypatch)
 

@@ -16,10 +16,12 @@ import pytest
 import scipy.sparse as sp
 
 from tests.core.test_fused_step import (
+    FACTORS,
     MTS_VARIANTS,
     check_chunks,
     check_compiled_step,
     check_mts_windows,
+    use_factor,
 )
 from ttbs.fem.factor import SPDFactor
 from ttbs.integrate import kernels
@@ -76,19 +78,20 @@ def test_capacitance_is_the_two_einsums_and_keeps_the_blocks_of_unchanged_pairs(
     assert not np.allclose(A2, expect(G_old))  # the change shows
 
 
-@pytest.mark.parametrize("max_band", [400, 0], ids=["band", "sparse-ldl"])
-def test_green_columns_are_the_inverse_at_the_occupied_slots(max_band: int) -> None:
+@pytest.mark.parametrize("kind", FACTORS)
+def test_green_columns_are_the_inverse_at_the_occupied_slots(kind: str) -> None:
     """``green_columns`` for three new DOFs in slots 5, 0, 2 of a cache whose occupied slots
     hold DOFs (one of them the ground, -1): ``G[occ, s] = G[s, occ] = inv(S)[dof, d]`` (zero
-    for the ground), nothing else written, with the banded and the sparse compiled factor.
-    It would catch a column put in the wrong slot, the row or the column half not written,
-    the unit vector not cleared between columns, or the ground not read as zero."""
+    for the ground), nothing else written, with the banded and the sparse compiled factors
+    (SuperLU's, CHOLMOD's where installed). It would catch a column put in the wrong slot,
+    the row or the column half not written, the unit vector not cleared between columns, or
+    the ground not read as zero."""
     n = 12
     rng = np.random.default_rng(4)
     B = rng.normal(size=(n, n)) * (np.abs(np.subtract.outer(range(n), range(n))) <= 2)
     S = B @ B.T + n * np.eye(n)
-    f = SPDFactor(sp.csr_matrix(S), max_band=max_band)
-    assert f.kind == ("band" if max_band else "superlu")
+    f = SPDFactor(sp.csr_matrix(S), backend=None if kind == "band" else kind)
+    assert f.kind == kind
     Sinv = np.linalg.inv(S)
     new = np.array([7, 3, 10], dtype=np.int64)
     ss = np.array([5, 0, 2], dtype=np.int64)
@@ -245,7 +248,7 @@ SMALL_VARIANTS = {
 }
 
 
-@pytest.mark.parametrize("factor", ["superlu", "band"])
+@pytest.mark.parametrize("factor", FACTORS)
 @pytest.mark.parametrize("extra", [False, True], ids=["plain", "extra-load"])
 @pytest.mark.parametrize("name", list(SMALL_VARIANTS))
 def test_the_compiled_step_is_the_python_step_on_a_small_model(name, extra, factor,
@@ -256,9 +259,7 @@ def test_the_compiled_step_is_the_python_step_on_a_small_model(name, extra, fact
     bound 1e-11, as in ``test_fused_step.py``). It would catch any term of the fused step's
     arithmetic taken wrong: the residual's start, the moving forces' stencils, the contact's
     gap, dashpot and slope terms, the forces taken off, the new state."""
-    import ttbs.fem.factor
-
-    monkeypatch.setattr(ttbs.fem.factor, "SPARSE_TRIAL_N", 0 if factor == "superlu" else 10**12)
+    use_factor(factor, monkeypatch, trial_n=0)
     check_compiled_step({**SMALL, **SMALL_VARIANTS[name]}, factor, extra, 150, monkeypatch)
 
 

@@ -13,7 +13,9 @@ in ``benchmarks/solvers.py``, fastest solves first):
 ``"cholmod"``
     CHOLMOD through scikit-sparse (``import sksparse.cholmod``): optional, it needs SuiteSparse
     installed on the system (Debian: ``libsuitesparse-dev``; scikit-sparse 0.4.x for
-    SuiteSparse 5, 0.5 for SuiteSparse 7).
+    SuiteSparse 5, 0.5 for SuiteSparse 7). Its ``L D L^T`` is taken out once and solved with
+    the compiled substitutions, as SuperLU's (below), so that a time step stays one compiled
+    call.
 ``"cholespy"``
     CHOLMOD bundled in the ``cholespy`` wheel (optional, ``pip install cholespy``).
 ``"superlu"``
@@ -21,8 +23,8 @@ in ``benchmarks/solvers.py``, fastest solves first):
     (``MMD_AT_PLUS_A``) and the diagonal pivots (``diag_pivot_thresh=0``). Partial pivoting,
     SciPy's default, is never needed for an SPD matrix and destroys the sparsity (a 2e4-DOF
     cable-stayed matrix: 120 times the fill and 1000 times the time). Its vector solves are
-    compiled (:func:`ttbs.fem.ldl.ldl_solve`: ``L`` and the pivots alone, ``U = D L^T``);
-    blocks of right-hand sides go through SuperLU's own solve.
+    compiled (:func:`ttbs.fem.ldl.ldl_solve`: ``L`` and the pivots alone, ``U = D L^T``),
+    blocks of right-hand sides a column at a time by the same substitutions.
 
 Positive definiteness is checked on every path, and a matrix that is not raises
 :class:`ttbs.errors.SolverError`: ``dpbtrf`` and CHOLMOD's supernodal ``LL^T`` stop at a
@@ -210,8 +212,20 @@ class SPDFactor:
         if not np.all(d > 0.0):
             raise SolverError(_NOT_PD)
         self._chol = f
-        self.fill = int(f.L().nnz)
-        self.solve_entries = 2 * self.fill
+        # the solves compiled as SuperLU's (ttbs.fem.ldl): CHOLMOD's L D L^T of A[P][:, P],
+        # its strictly lower L and the inverse pivots, so that a time step runs in one compiled
+        # call with CHOLMOD's ordering too (CHOLMOD's own solve cannot be called from it)
+        L, D = f.L_D()
+        L = sp.csc_matrix(sp.tril(L, -1))
+        L.sort_indices()
+        P = np.asarray(f.P(), dtype=np.int64)
+        order = np.empty_like(P)
+        order[P] = np.arange(self.n)  # (P b)[order[i]] = b[i]
+        self._ldl = (order, L.indptr.astype(np.int64), L.indices.astype(np.int64),
+                     np.ascontiguousarray(L.data), 1.0 / np.asarray(D.diagonal()))
+        self.compiled = (0, *self._ldl, np.zeros((0, 1)))
+        self.fill = int(L.nnz + self.n)
+        self.solve_entries = 2 * L.nnz + self.n
 
     def _factor_cholespy(self, A: sp.csr_matrix) -> None:
         from cholespy import CholeskySolverD, MatrixType
@@ -257,9 +271,7 @@ class SPDFactor:
         if kind == "band":
             x, info = lapack.dpbtrs(self._cb, b[self.perm], lower=1)
             return x[self.iperm]
-        if kind == "cholmod":
-            return self._chol(np.asarray(b, dtype=np.float64))
-        if kind == "superlu":
+        if kind in ("superlu", "cholmod"):
             if b.ndim == 1:
                 return ldl_solve(*self._ldl, np.ascontiguousarray(b, dtype=np.float64))
             # a block a column at a time by the compiled LDL^T, however many: SuperLU's own
