@@ -65,6 +65,26 @@ def test_backends_found_by_their_modules(monkeypatch) -> None:
     assert available_backends() == ["superlu"]
 
 
+def test_a_time_steppers_factor_is_one_the_compiled_solves_take(monkeypatch) -> None:
+    """``compiled=True`` (a time stepper's factor) tries only the backends whose factor the
+    compiled solves take: with all three installed CHOLMOD and SuperLU (not cholespy, whose
+    factor cannot be read: a step on it ran in Python, on the band here, 2.4 times the
+    step), with cholespy only SuperLU; without, the first available (the backends faked).
+    A star of 64 with ``cholespy`` faked first takes SuperLU's factor, compiled. Exact.
+
+    Catches: cholespy let into a stepper's factor, CHOLMOD left out of it, the default
+    changed."""
+    from ttbs.fem.factor import _sparse_candidates
+
+    for names, want in ((["cholmod", "cholespy", "superlu"], ["cholmod", "superlu"]),
+                        (["cholespy", "superlu"], ["superlu"]), (["superlu"], ["superlu"])):
+        monkeypatch.setattr(ttbs.fem.factor, "available_backends", lambda names=names: names)
+        assert _sparse_candidates(True) == want
+        assert _sparse_candidates(False) == names[:1]
+    f = SPDFactor(_star(64), compiled=True)
+    assert f.kind == "superlu" and f.compiled is not None
+
+
 def test_an_empty_matrix() -> None:
     """Order 0: kind ``"empty"``, band 0, fill 0, no factorization, no compiled factor, the
     solve of nothing is nothing. Exact."""

@@ -60,6 +60,17 @@ _NOT_PD = (
 )
 
 
+#: The sparse backends whose factor the compiled solves (:mod:`ttbs.fem.ldl`) take.
+COMPILED_BACKENDS = ("cholmod", "superlu")
+
+
+def _sparse_candidates(compiled: bool) -> list[str]:
+    """The sparse backends a factorization without a given backend tries: the first available,
+    or (``compiled``) every available one with compiled solves, SuperLU always among them."""
+    names = available_backends()
+    return [b for b in names if b in COMPILED_BACKENDS] if compiled else names[:1]
+
+
 def available_backends() -> list[str]:
     """The sparse backends that can be imported here, in order of preference."""
     out = []
@@ -95,6 +106,14 @@ class SPDFactor:
     backend
         Sparse backend of the wide-band case: ``None`` (the first of :data:`BACKENDS` that is
         installed) or one of them, which must be installed (``ImportError`` otherwise).
+    compiled
+        Only the backends whose factor the compiled solves take (:data:`COMPILED_BACKENDS`:
+        CHOLMOD where installed, SuperLU), for a time stepper, whose whole step is one
+        compiled call: cholespy's factor cannot be read, and a step on it runs in Python (the
+        default case with cholespy installed took the band, 100.6 us a step against 41.4 us
+        on SuperLU's compiled factor). The sparse trial then factorizes with each of them and
+        keeps the one whose solve reads fewest entries (the default case: SuperLU's, 41.4 us
+        against CHOLMOD's 47.6 us).
 
     Attributes
     ----------
@@ -126,6 +145,7 @@ class SPDFactor:
         order: NDArray[np.int64] | None = None,
         *,
         backend: str | None = None,
+        compiled: bool = False,
     ) -> None:
         if backend is not None and backend not in BACKENDS:
             raise ValueError(f"backend must be one of {BACKENDS} or None, not {backend!r}")
@@ -172,11 +192,14 @@ class SPDFactor:
             # (measured on the default case: 71.5 us for 34,650 band entries, 21.8 us for
             # 13,137 sparse reads), so the break-even is at 1.24 times the band's entries and
             # this rule errs a little toward the band
-            name = available_backends()[0]
-            trial = SPDFactor(A, max_band=-1, backend=name)
-            if 0 < trial.solve_entries < (band + 1) * self.n:
-                self.__dict__.update(trial.__dict__)
-                return
+            trials = [SPDFactor(A, max_band=-1, backend=name)
+                      for name in _sparse_candidates(compiled)]
+            trials = [t for t in trials if t.solve_entries > 0]  # cholespy does not tell
+            if trials:
+                trial = min(trials, key=lambda t: t.solve_entries)
+                if trial.solve_entries < (band + 1) * self.n:
+                    self.__dict__.update(trial.__dict__)
+                    return
         if use_band:
             ab = np.zeros((band + 1, self.n))
             low = Ap.row >= Ap.col
@@ -193,7 +216,7 @@ class SPDFactor:
             self.kind = "band"
         else:
             self.bandwidth = -1
-            name = backend or available_backends()[0]
+            name = backend or _sparse_candidates(compiled)[0]
             getattr(self, f"_factor_{name}")(A)
             self.kind = name
         self.n_factorizations = 1

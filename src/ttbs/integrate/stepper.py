@@ -148,7 +148,7 @@ class Stepper:
         self.scheme = scheme
         self.n = sub.n
         S0 = scheme.effective(sub.M, sub.C, sub.K)
-        self.factor = SPDFactor(S0, order=sub.order())
+        self.factor = SPDFactor(S0, order=sub.order(), compiled=True)
         self.contact = MovingContact(sub, self.factor, scheme.a1, S0)
         self.has_forces = len(sub.force_offset) > 0 and len(sub.lines) > 0
         self._times: NDArray[np.float64] = np.zeros(0)
