@@ -16,8 +16,10 @@ import pytest
 import scipy.sparse as sp
 
 from tests.core.test_fused_step import (
+    BASE,
     FACTORS,
     MTS_VARIANTS,
+    VARIANTS,
     check_chunks,
     check_compiled_step,
     check_mts_windows,
@@ -230,22 +232,12 @@ def test_add_pair_products_is_q_plus_sign_k_u_plus_c_v() -> None:
 
 SMALL_VEHICLE = {"type": "ice3-coach", "length": 6.0, "bogie_half_spacing": 1.5,
                  "half_wheelbase": 0.6}
-SMALL = {"train": {"speed_kmh": 300.0, "vehicles": [SMALL_VEHICLE]},
-         "track": {"model": "layered", "approach": [3.0, 3.0]},
-         "bridge": {"model": "beam", "spans": [6.0], "EI": 1e10, "mass": 1e4,
-                    "mass_includes_track": False},
-         "irregularity": {"model": "harmonic", "amplitude": 1e-3, "wavelength": 3.0},
+SMALL = {**BASE, "train": {**BASE["train"], "vehicles": [SMALL_VEHICLE]},
+         "track": {**BASE["track"], "approach": [3.0, 3.0]},
+         "bridge": {**BASE["bridge"], "spans": [6.0], "EI": 1e10, "mass": 1e4},
+         "irregularity": {**BASE["irregularity"], "wavelength": 3.0},
          "solver": {"dt": 5e-4, "t_end": 0.08}}
-SMALL_VARIANTS = {
-    "vehicles": {},
-    "contact-dashpot": {"contact": {"model": "rigid"},
-                        "train": {"speed_kmh": 300.0, "vehicles": [
-                            {"type": "sprung-mass", "mass": 5e3, "stiffness": 1e6,
-                             "damping": 1e4, "length": 1.0}]}},
-    "moving-forces": {"train": {"speed_kmh": 300.0, "vehicles": [
-        {"type": "moving-force", "axles": [{"offset": 0.0, "load": 1e5},
-                                           {"offset": 2.5, "load": 1e5}], "length": 3.0}]}},
-}
+SMALL_VARIANTS = VARIANTS  # a sprung mass of 1 m and two moving axles 2.5 m apart fit it
 
 
 @pytest.mark.parametrize("factor", FACTORS)
