@@ -112,8 +112,8 @@ class SPDFactor:
         compiled call: cholespy's factor cannot be read, and a step on it runs in Python (the
         default case with cholespy installed took the band, 100.6 us a step against 41.4 us
         on SuperLU's compiled factor). The sparse trial then factorizes with each of them and
-        keeps the one whose solve reads fewest entries (the default case: SuperLU's, 41.4 us
-        against CHOLMOD's 47.6 us).
+        keeps the one whose solve reads fewest entries (the default case: CHOLMOD's 12,403
+        against SuperLU's 13,137; a step 47.6 us against 41.4 us measured on a busy machine).
 
     Attributes
     ----------
