@@ -18,6 +18,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 import ttbs.fem.factor
+from tests.conftest import HAS_CHOLMOD
 from tests.core.test_fused_step import FACTORS
 from ttbs.errors import SolverError
 from ttbs.fem.factor import SPDFactor, available_backends
@@ -83,6 +84,59 @@ def test_a_time_steppers_factor_is_one_the_compiled_solves_take(monkeypatch) -> 
         assert _sparse_candidates(False) == names[:1]
     f = SPDFactor(_star(64), compiled=True)
     assert f.kind == "superlu" and f.compiled is not None
+
+
+def test_the_compiled_flag_reaches_the_choice_of_backend(monkeypatch) -> None:
+    """``compiled`` (default ``False``) is what both choices of a sparse backend are asked
+    with: the trial of a narrow band (a star of 64) and the wide band (``max_band = -1``),
+    the choice itself recorded (``_sparse_candidates`` wrapped). Exact.
+
+    Catches: the default flipped, the flag not passed (``None``) to either choice."""
+    import ttbs.fem.factor as F
+
+    calls: list = []
+    real = F._sparse_candidates
+    monkeypatch.setattr(F, "_sparse_candidates", lambda c: (calls.append(c), real(c))[1])
+    for kw, want in (({}, [False]), ({"compiled": True}, [True]), ({"max_band": -1}, [False]),
+                     ({"max_band": -1, "compiled": True}, [True])):
+        calls.clear()
+        SPDFactor(_star(64), **kw)
+        assert calls == want, kw
+
+
+def _tree_with_loops() -> sp.csr_matrix:
+    """A random tree of 111 nodes with three extra edges (seed 0), diagonally dominant: its
+    sparse factor reads far fewer entries than its band, SuperLU's fewer than CHOLMOD's."""
+    rng = np.random.default_rng(0)
+    n = int(rng.integers(64, 120))
+    rows, cols = list(range(1, n)), [int(rng.integers(0, i)) for i in range(1, n)]
+    for _ in range(int(rng.integers(0, 6))):
+        a, b = rng.integers(0, n, 2)
+        if a != b:
+            rows.append(int(a))
+            cols.append(int(b))
+    B = sp.coo_matrix((-np.ones(len(rows)), (rows, cols)), (n, n))
+    S = (B + B.T).tocsr()
+    return sp.csr_matrix(S + sp.diags(np.asarray(abs(S).sum(axis=1)).ravel() + 1.0))
+
+
+@pytest.mark.skipif(not HAS_CHOLMOD, reason="scikit-sparse (CHOLMOD) is not installed")
+def test_a_steppers_trial_keeps_the_compiled_backend_of_fewest_entries() -> None:
+    """With CHOLMOD installed, a stepper's sparse trial (``compiled=True``) factorizes with
+    CHOLMOD and SuperLU and keeps the one whose solve reads fewer entries: on
+    ``_tree_with_loops`` SuperLU's 361 against CHOLMOD's 365 (the premise checked), so
+    SuperLU's, not the first tried; without ``compiled`` only CHOLMOD, the first available,
+    is tried. Exact (kinds and counts).
+
+    Catches: every trial made with the first backend (``backend=None`` or dropped), the
+    choice not by the entries (the first kept)."""
+    A = _tree_with_loops()
+    entries = {b: SPDFactor(A, max_band=-1, backend=b).solve_entries
+               for b in ("superlu", "cholmod")}
+    assert entries == {"superlu": 361, "cholmod": 365}
+    f = SPDFactor(A, compiled=True)
+    assert (f.kind, f.solve_entries, f.compiled is not None) == ("superlu", 361, True)
+    assert SPDFactor(A).kind == "cholmod"
 
 
 def test_an_empty_matrix() -> None:
