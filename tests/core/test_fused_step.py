@@ -107,6 +107,7 @@ def check_compiled_step(raw: dict, factor: str, extra: bool, steps: int,
         assert err <= 1e-11, (what, err)
     assert a.factor.n_solves == b.factor.n_solves
     assert a.contact.n_solves == b.contact.n_solves
+    assert a.contact.cache.clock == b.contact.cache.clock  # one tick a step with contacts
 
 
 def test_the_residual_in_one_pass_is_the_three_products() -> None:
@@ -206,13 +207,13 @@ def check_chunks(raw: dict, misses: bool, sizes: tuple[int, int, int, int],
     steps, block, chunk, n_acc = sizes
     loads = rng.normal(size=(steps, n))
     rec = np.array([0, 3, n - 1, -1, n // 2], dtype=np.int64)
-    wrec = np.array([1, -1, 2], dtype=np.int64)
+    wrec = np.array([0, 1, -1, 2], dtype=np.int64)  # DOF 0 a DOF, -1 the ground
     Ki = sp.random(4, n, density=0.01, random_state=1, format="csr")
     Ci = sp.random(4, n, density=0.01, random_state=2, format="csr")
 
     def rows() -> Rows:
         return Rows(np.zeros((steps, 5)), np.zeros((steps, 5)), np.zeros((steps, 5)),
-                    np.zeros((steps, 3)), np.zeros((steps, nc)), 0, rec, wrec)
+                    np.zeros((steps, 4)), np.zeros((steps, nc)), 0, rec, wrec)
 
     ra, rb = rows(), rows()
     qa, qb = np.ones(4), np.ones(4)
@@ -241,6 +242,7 @@ def check_chunks(raw: dict, misses: bool, sizes: tuple[int, int, int, int],
         scale = max(np.abs(x).max(initial=0.0), 1e-300)
         assert np.abs(x - y).max(initial=0.0) <= 1e-13 * scale
     assert a.counters() == b.counters()
+    assert a.contact.cache.clock == b.contact.cache.clock
     chunks = (steps // block) * -(-block // chunk)
     # reserved: every slot is there when a chunk starts; else some chunks resume after a miss
     assert b_calls == chunks if not (misses and nc) else b_calls > chunks
@@ -305,14 +307,19 @@ def test_staggered_windows_in_one_call_are_the_windows_in_python(name, misses,
 
 
 def check_mts_windows(base: dict, t_end: float, variant: dict, misses: bool,
-                      monkeypatch: pytest.MonkeyPatch) -> None:
+                      monkeypatch: pytest.MonkeyPatch, group: int | None = None,
+                      rec_w: bool = False) -> None:
     """MTS's compiled and Python staggered windows on case ``base`` over ``t_end`` (dt 1e-4)
-    with the MTS settings ``variant``: the same histories and counters."""
+    with the MTS settings ``variant``: the same histories and counters (``group``: windows a
+    compiled call, in place of the run's choice; ``rec_w``: two DOFs of each side recorded
+    in displacement only too)."""
     from ttbs.integrate import mts as M
     from ttbs.integrate.contact import GreenCache
 
     if misses:
         monkeypatch.setattr(GreenCache, "reserve", lambda self, dofs: None)
+    if group is not None:
+        monkeypatch.setattr(M.MTSIntegrator, "_group", lambda self, system: group)
     raw = {**base, "solver": {**base["solver"], "t_end": t_end, "dt": 1e-4, "method": "mts",
                               "coupling": "staggered", **variant}}
     system = build_system(ttbs.load_case(raw))
@@ -320,7 +327,10 @@ def check_mts_windows(base: dict, t_end: float, variant: dict, misses: bool,
     a = M.MTSIntegrator(system, rec)
     b = M.MTSIntegrator(system, rec)
     assert a.compiled and b.compiled
+    assert group is None or a.group == group
     b.compiled = False
+    if rec_w:
+        a.rec_w = b.rec_w = np.concatenate([a.part.F[[0, 5]], a.part.C[[0, 5]]])
     fell_back = [0]
     python_window = M.MTSIntegrator._advance_compiled
 
@@ -331,10 +341,13 @@ def check_mts_windows(base: dict, t_end: float, variant: dict, misses: bool,
 
     monkeypatch.setattr(M.MTSIntegrator, "_advance_compiled", counted)
     ha, hb = a.run(), b.run()
-    for what in ("u", "v", "a", "P"):
+    for what in ("u", "v", "a", "P", "w"):
         x, y = getattr(ha, what), getattr(hb, what)
         scale = max(np.abs(y).max(initial=0.0), 1e-300)
         assert np.abs(x - y).max(initial=0.0) <= 1e-9 * scale, what
     assert np.abs(ha.u[:, a.ccols]).max() > 0  # C's columns are recorded (not left zero)
+    if rec_w:  # both sides' displacement-only columns are written, C's between its steps
+        assert len(a.wfcols) == len(a.wccols) == 2
+        assert np.all(np.abs(ha.w[1:]).max(axis=0) > 0)
     assert ha.counters == hb.counters
     assert (fell_back[0] > 0) == misses

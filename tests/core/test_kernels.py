@@ -98,7 +98,7 @@ def test_green_columns_are_the_inverse_at_the_occupied_slots(kind: str) -> None:
     new = np.array([7, 3, 10], dtype=np.int64)
     ss = np.array([5, 0, 2], dtype=np.int64)
     occ = np.array([0, 1, 2, 4, 5], dtype=np.int64)
-    occ_dof = np.array([3, -1, 10, 6, 7], dtype=np.int64)  # slot 1: the ground
+    occ_dof = np.array([3, -1, 10, 0, 7], dtype=np.int64)  # slot 1: the ground, 4: DOF 0
     G = np.full((8, 8), -7.0)
     kernels.green_columns(*f.compiled, new, ss, occ, occ_dof, G)
     want = np.full((8, 8), -7.0)
@@ -237,7 +237,12 @@ SMALL = {**BASE, "train": {**BASE["train"], "vehicles": [SMALL_VEHICLE]},
          "bridge": {**BASE["bridge"], "spans": [6.0], "EI": 1e10, "mass": 1e4},
          "irregularity": {**BASE["irregularity"], "wavelength": 3.0},
          "solver": {"dt": 5e-4, "t_end": 0.08}}
-SMALL_VARIANTS = VARIANTS  # a sprung mass of 1 m and two moving axles 2.5 m apart fit it
+# a sprung mass of 1 m and two moving axles 2.5 m apart fit it; and Newmark with gamma 0.6,
+# beta 0.3025 (average acceleration's coefficients are 1, 1 and 0 where gamma/beta - 1,
+# 1/(2 beta) - 1 and dt (gamma/(2 beta) - 1) stand: a term on the wrong one would not show)
+SMALL_VARIANTS = {**VARIANTS, "newmark-0.6": {
+    "contact": {"model": "rigid"}, "train": VARIANTS["contact-dashpot"]["train"],
+    "solver": {**SMALL["solver"], "beta": 0.3025, "gamma": 0.6}}}
 
 
 @pytest.mark.parametrize("factor", FACTORS)
@@ -273,8 +278,12 @@ def test_steps_in_one_call_are_the_steps_one_by_one_on_a_small_model(name, misse
 def test_staggered_windows_in_one_call_are_the_windows_in_python_on_a_small_model(
         name, misses, monkeypatch) -> None:
     """``test_fused_step.py``'s compiled MTS windows (``kernels.mts_windows``) against the
-    windows in Python on the small model over 0.02 s (200 fine steps of 1e-4 s): the same
-    histories and counters (measured: 1e-15 to 1e-12 of each largest magnitude; bound 1e-9).
-    It would catch the predictor's coefficients, the average transfer's impulse, a Hermite
-    weight, C's recorded columns or a fall-back window taken wrong in the kernel."""
-    check_mts_windows(SMALL, 0.02, MTS_VARIANTS[name], misses, monkeypatch)
+    windows in Python on the small model over 0.02 s (200 fine steps of 1e-4 s), four windows
+    a call (the run would make it one here: it keeps 200 units a run), two DOFs of each side
+    recorded in displacement only: the same histories and counters (measured: 1e-15 to 1e-12
+    of each largest magnitude; bound 1e-9). It would catch the predictor's coefficients, the
+    average transfer's impulse, a Hermite weight, C's recorded columns, the second window of
+    a call at the first one's rows or instants, or a fall-back window taken wrong in the
+    kernel."""
+    check_mts_windows(SMALL, 0.02, MTS_VARIANTS[name], misses, monkeypatch, group=4,
+                      rec_w=True)
