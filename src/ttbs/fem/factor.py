@@ -234,7 +234,6 @@ class SPDFactor:
         d = f.D()
         if not np.all(d > 0.0):
             raise SolverError(_NOT_PD)
-        self._chol = f
         # the solves compiled as SuperLU's (ttbs.fem.ldl): CHOLMOD's L D L^T of A[P][:, P],
         # its strictly lower L and the inverse pivots, so that a time step runs in one compiled
         # call with CHOLMOD's ordering too (CHOLMOD's own solve cannot be called from it)
