@@ -139,6 +139,23 @@ def test_a_steppers_trial_keeps_the_compiled_backend_of_fewest_entries() -> None
     assert SPDFactor(A).kind == "cholmod"
 
 
+@pytest.mark.skipif(not HAS_CHOLMOD, reason="scikit-sparse (CHOLMOD) is not installed")
+@pytest.mark.parametrize("n", [64, 100])
+def test_cholmods_factor_of_a_star_by_hand(n: int) -> None:
+    """CHOLMOD orders a star's centre last (its minimum degree), so its ``L`` has the ``n - 1``
+    entries of the centre's row under the diagonal: fill ``2 n - 1`` (``L`` with its
+    diagonal, as CHOLMOD stores it), a solve reads ``3 n - 2`` entries (``L`` twice and the
+    pivots); and it solves as the dense matrix. Exact (counts; solve 1e-15).
+
+    Catches: the fill or the entries read counted wrong (``- n``, ``3 L``, ``2 / L``)."""
+    A = _star(n)
+    f = SPDFactor(A, max_band=-1, backend="cholmod")
+    assert (f.kind, f.fill, f.solve_entries) == ("cholmod", 2 * n - 1, 3 * n - 2)
+    b = np.linspace(-1.0, 2.0, n)
+    x = np.linalg.solve(A.toarray(), b)
+    assert np.abs(f.solve(b) - x).max() <= 1e-15 * np.abs(x).max()
+
+
 def test_an_empty_matrix() -> None:
     """Order 0: kind ``"empty"``, band 0, fill 0, no factorization, no compiled factor, the
     solve of nothing is nothing. Exact."""

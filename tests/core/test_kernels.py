@@ -206,6 +206,35 @@ def test_the_residual_operator_keeps_the_upper_triangle_of_symmetric_matrices_on
         assert kernels.residual_operator(Kx.tocsr(), M, C, c)[-1] is want
 
 
+def test_the_residual_operators_symmetry_test_and_pattern_at_their_edges() -> None:
+    """The symmetry test at its bound: an asymmetry of exactly 1e-13 of the largest entry
+    (``K[1, 0] = 1e-13`` with ``K[0, 1] = 0`` and a largest entry 1, so that the two sides of
+    the bound are the same float) is symmetric, a damping matrix of one off-diagonal entry
+    is not; the union pattern keeps an entry where ``|K| + |M|`` equals ``|C|`` (they must add,
+    not cancel), checked by the residual against the dense products; a matrix of 100 DOFs
+    keeps ``int32`` columns. It would catch ``<`` for ``<=``, one entry taken as symmetric,
+    the pattern as a difference, the ``int32`` threshold."""
+    n = 6
+    c = np.array([0.25e-3, 1.0, 1.0, -0.5e-3])
+    eye = sp.identity(n, format="csr")
+    K = sp.csr_matrix(([1e-13], ([1], [0])), shape=(n, n)) + eye
+    assert abs(K - K.T).max() == 1e-13 * abs(K).max()
+    assert kernels.residual_operator(K, eye, 0 * eye, c)[-1] is True
+    C1 = sp.csr_matrix(([0.5], ([0], [4])), shape=(n, n))
+    assert kernels.residual_operator(eye, eye, C1, c)[-1] is False
+    # an entry of K and C at (0, 3) of equal size and no mass there: in the pattern
+    K2 = sp.csr_matrix(([2.0, 2.0], ([0, 3], [3, 0])), shape=(n, n)) + 4 * eye
+    C2 = sp.csr_matrix(([2.0, 2.0], ([0, 3], [3, 0])), shape=(n, n)) + eye
+    R = kernels.residual_operator(K2, eye, C2, c)
+    rng = np.random.default_rng(12)
+    F, u, v, a = (rng.normal(size=n) for _ in range(4))
+    r, pv, pa = kernels.newmark_residual(F, *R, u, v, a, c)
+    want = F - K2 @ u - eye @ pa - C2 @ pv
+    assert np.abs(r - want).max() <= TOL * np.abs(want).max()
+    big = sp.identity(100, format="csr")
+    assert kernels.residual_operator(big, big, big, c)[1].dtype == np.int32
+
+
 def test_add_pair_products_is_q_plus_sign_k_u_plus_c_v() -> None:
     """``add_pair_products = q + sign (K u + C v)`` on rectangular CSR matrices (4 x 15, rows
     of ``K`` and ``C`` with different patterns, one row empty), ``q`` left as it was. It would
