@@ -7,17 +7,20 @@ resumed in the middle of a block of geometry to the last bit."""
 
 import copy
 import re
+import sys
 import warnings
 
 import numpy as np
 import pytest
 import scipy.sparse as sp
 
+import ttbs
 import ttbs.integrate.gc as gcmod
 from ttbs.case import load_case
 from ttbs.errors import CaseError, SolverError
 from ttbs.integrate.base import History
 from ttbs.integrate.gc import LagrangeMTS, _sym, cut_springs, dual_subsystems
+from ttbs.integrate.stability import free_vibration_case, undamped_start
 from ttbs.integrate.stepper import State
 from ttbs.model.system import build_system
 
@@ -337,15 +340,19 @@ def test_the_history_is_cut_to_the_steps_asked_for() -> None:
 def test_windows_that_do_not_converge_are_counted_and_warned(coupling, max_iter) -> None:
     """``tol = 0`` (set on the integrator: the case refuses it): no window converges, each
     takes all its corrections: ``1 + max_iter`` A solves a fine step (GC) or A passes (PH,
-    conserving) in every one of the 75 windows, and the warning says so, whole."""
+    conserving) in every one of the 75 windows, and the warning says so, whole, from the
+    line of this file that called ``run`` (not a line of ttbs: ``run`` -> the loop ->
+    ``finish``)."""
     integ = _integ(coupling, **{"solver.max_iter": max_iter})
     integ.s = integ.s.model_copy(update={"tol": 0.0})  # below the case's bound: a unit test
     msg = (f"75 of 75 windows: the interface velocity of the '{coupling}' coupling did not "
            f"reach solver.tol = 0 in solver.max_iter = {max_iter} corrections (the "
            "wheels on the interface): raise max_iter, or lower solver.ratio")
     with pytest.warns(UserWarning, match="^" + re.escape(msg) + "$") as rec:
+        line = sys._getframe().f_lineno + 1
         h = integ.run()
     assert len(rec) == 1 and integ.unconverged == 75
+    assert (rec[0].filename, rec[0].lineno) == (__file__, line)
     assert np.array_equal(h.iterations, np.full(75, 1 + max_iter))
 
 
@@ -371,6 +378,188 @@ def test_a_resume_keeps_the_unconverged_count() -> None:
         h = integ().run(resume=cap.data)
     for x, y in ((h.u, ref.u), (h.P, ref.P), (h.iterations, ref.iterations)):
         assert np.array_equal(x, y)
+
+
+def test_the_warning_of_a_case_names_the_call_of_simulate() -> None:
+    """Through the API (``ttbs.simulate`` -> ``Integrator.run`` -> the loop -> ``finish``, one
+    frame more than a direct ``run``): GC with ``max_iter = 1`` at the case's smallest
+    ``tol = 1e-14`` leaves every window of the coach on the bridge unconverged (75 of 75,
+    measured), and the warning names this file's line that called ``simulate``."""
+    case = load_case("default").with_updates({**SMALL, "solver.coupling": "gc",
+                                              "solver.max_iter": 1, "solver.tol": 1e-14})
+    msg = ("75 of 75 windows: the interface velocity of the 'gc' coupling did not reach "
+           "solver.tol = 1e-14 in solver.max_iter = 1 corrections")
+    with pytest.warns(UserWarning, match="^" + re.escape(msg)) as rec:
+        line = sys._getframe().f_lineno + 1
+        ttbs.simulate(case)
+    mine = [r for r in rec if str(r.message).startswith(msg)]
+    assert len(mine) == 1 and (mine[0].filename, mine[0].lineno) == (__file__, line)
+
+
+def _structure_alone(coupling: str, ratio: int = 4):  # noqa: ANN202
+    """The one-span structure alone, undamped (``free_vibration_case``: the train far away,
+    no load on the structure), 0.03 s (76 windows at ratio 4), bridge cut."""
+    fv = free_vibration_case(load_case("default").with_updates(SMALL), vehicle=False,
+                             periods=0.15)
+    key = ("alone", coupling, ratio)
+    if key not in _CACHE:
+        _CACHE[key] = build_system(fv.with_updates({
+            "solver.coupling": coupling, "solver.ratio": ratio, "solver.max_iter": 1}))
+    return _CACHE[key]
+
+
+@pytest.mark.parametrize(("coupling", "ratio"),
+                         [("gc", 4), ("gc", 1), ("ph", 4), ("conserving", 4)])
+def test_a_linear_window_converges_in_one_correction(coupling, ratio) -> None:
+    """Without wheels both subsystems are linear and the interface operators are exact: the
+    first correction solves each coupling's interface problem (GC's fine step with B's
+    provisional link, PH's and the conserving coupling's window systems, the latter's
+    right-hand side with ``lamB_0 != lam_0``: 2.3e3 of 8e4 N here) to round-off, so with
+    ``max_iter = 1`` every window of the free vibration (displaced at rest,
+    ``undamped_start``) meets ``tol = 1e-12``: 2 passes each (GC: 2 A solves a fine step,
+    ratio 1 as well), none unconverged, no warning. Measured: every window meets 1e-14."""
+    system = _structure_alone(coupling, ratio)
+    _, _, init = undamped_start(system)
+    integ = LagrangeMTS(system, np.zeros(0, dtype=np.int64))
+    integ.s = integ.s.model_copy(update={"tol": 1e-12})
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        h = integ.run(initial=init)
+    assert integ.unconverged == 0 and integ.n_windows == (76 if ratio == 4 else 301)
+    assert np.array_equal(h.iterations, np.full(integ.n_windows, 2))
+
+
+@pytest.mark.parametrize("coupling", COUPLINGS)
+def test_a_structure_at_rest_meets_even_tol_zero(coupling) -> None:
+    """The structure alone at rest under no load stays at rest to the last bit, every
+    residual exactly 0: it meets ``tol = 0`` (a residual at most the tolerance converges) at
+    the first check of every window: 2 passes each, no warning."""
+    integ = LagrangeMTS(_structure_alone(coupling), np.zeros(0, dtype=np.int64))
+    integ.s = integ.s.model_copy(update={"tol": 0.0})
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        h = integ.run()
+    assert integ.unconverged == 0
+    assert np.array_equal(h.iterations, np.full(76, 2))
+    for x in (integ.sa.u, integ.sa.v, integ.sc.u, integ.sc.v, integ.lam0, integ.lamB0):
+        assert not np.any(x)
+
+
+@pytest.mark.parametrize("coupling", ["gc", "ph"])
+def test_the_tolerance_is_relative_to_the_copies_velocity_too(coupling) -> None:
+    """The tolerance is relative to the largest interface velocity, the copies' at the
+    window's start among them: from the copies at 1 m/s against B at rest (no load: B's
+    free motion is zero, the floor ``1e-9 m / DT`` alone would ask for 2.5e-18 m/s), the
+    first window's one correction, exact to round-off (measured: a residual between 1e-15
+    and 1e-14 m/s), meets ``tol = 1e-12``; the copies then move with B."""
+    system = _structure_alone(coupling)
+    integ = LagrangeMTS(system, np.zeros(0, dtype=np.int64))
+    integ.s = integ.s.model_copy(update={"tol": 1e-12})
+    hist = History.empty(integ.n_rows, integ.dt, integ.rec, system.contacts.n, integ.rec_w)
+    n = system.n
+    integ.begin(State(np.zeros(n), np.zeros(n), np.zeros(n)), hist)
+    v = integ.sa.v.copy()
+    v[integ.zpos] = 1.0
+    integ.sa = State(integ.sa.u, v, integ.sa.a)
+    integ.advance(0, hist)
+    assert integ.unconverged == 0 and integ.iters[0] == 2
+    vb = integ.sc.v[integ.iface]
+    assert 0 < np.abs(vb).max() < 1e-3  # B set moving by the copies (1.2e-4 m/s measured)
+    np.testing.assert_allclose(integ._vz[-1], vb, rtol=0, atol=1e-12)
+
+
+def test_the_conserving_corrections_on_the_bridge_cut_are_plain_newton_steps() -> None:
+    """Bridge cut (the wheels on A's rails, off the interface): ``G``'s Newton step contracts
+    the residual by more than a factor 10, so the IQN-ILS corrections are never taken: the
+    run with them is the run without to the last bit, and both converge (tol 1e-9) in at most
+    3 corrections a window (measured: 3 in 74 of the 75 windows, 2 in one)."""
+    system = _system(**{"solver.coupling": "conserving", "solver.tol": 1e-9,
+                        "solver.max_iter": 50})
+    rec = np.arange(0, system.n, 5, dtype=np.int64)
+    runs = []
+    for qn in (True, False):
+        integ = LagrangeMTS(system, rec)
+        integ.qn_corrections = qn
+        runs.append((_quiet_run(integ), integ.unconverged))
+    (h1, n1), (h0, n0) = runs
+    assert n1 == n0 == 0 and (h0.iterations <= 4).all()
+    for x, y in ((h1.u, h0.u), (h1.P, h0.P), (h1.iterations, h0.iterations)):
+        assert np.array_equal(x, y)
+
+
+def test_the_iqn_ils_corrections_take_fewer_passes_on_the_pad_cut() -> None:
+    """Pad cut (the wheels on the interface: ``G`` alone contracts slowly), ratio 20, 0.02 s
+    (10 windows), tol 1e-8, ``max_iter = 20``: with the IQN-ILS corrections 156 passes
+    (15-16 a window after the first), without 209 (most windows at ``max_iter``)
+    (docs/mts.md: 15.4 against 21.0 over 0.2 s). Bound: fewer than 0.85 of the plain
+    passes."""
+    system = _system(**{"solver.coupling": "conserving", "solver.partition": "rail",
+                        "solver.ratio": 20, "solver.t_end": 0.02})
+    total = {}
+    for qn in (True, False):
+        integ = LagrangeMTS(system, np.zeros(0, dtype=np.int64))
+        integ.qn_corrections = qn
+        total[qn] = int(_quiet_run(integ).iterations.sum())
+    assert total[False] >= 200 and total[True] < 0.85 * total[False]
+
+
+def test_the_conserving_window_stops_at_twice_the_tolerance() -> None:
+    """The conserving coupling's residual, ``v_z,j-1 + v_z,j - Q (v_B0 + v_Bm)`` (two
+    velocities), is checked against twice ``tol`` of the window's scale (the largest of B's
+    free interpolated velocity, the copies' at the start, and ``1e-9 m / DT``). Recomputed
+    here from window 10's passes (A's copy velocities, B's free end velocity and ``W_B``, the
+    load rule ``2 lam_mean - lamB_0``; the first 10 windows run as the case says) with no
+    tolerance (3 corrections): its first correction leaves the residual ``rho`` of the scale;
+    ``tol = rho / 2.5`` (``rho > 2 tol``) takes another correction, ``tol = rho / 1.9`` stops
+    after the first (2 passes). Measured: rho = 0.32 of the scale 0.035 m/s, the next two
+    corrections 2.2e-2 and 8.1e-4 (pad cut: the wheels on the interface)."""
+    system = _system(**{"solver.coupling": "conserving", "solver.partition": "rail"})
+
+    def window(tol: float):  # noqa: ANN202
+        integ = LagrangeMTS(system, np.zeros(0, dtype=np.int64))
+        integ.qn_corrections = False
+        state, _ = integ.initial_state()
+        hist = History.empty(integ.n_rows, integ.dt, integ.rec, system.contacts.n,
+                             integ.rec_w)
+        integ.begin(state, hist)
+        for w in range(10):
+            integ.advance(w, hist)
+        integ.s = integ.s.model_copy(update={"tol": tol, "max_iter": 3})
+        passes, coarse = [], []
+        a_pass, c_step = integ._a_pass, integ.coarse.step
+
+        def rec_pass(sa, wb, lam0, dlam=None):  # noqa: ANN001, ANN202
+            out = a_pass(sa, wb, lam0, dlam)
+            passes.append((None if dlam is None else dlam.copy(), out[1].copy()))
+            return out
+
+        def rec_step(*args):  # noqa: ANN002, ANN202
+            out = c_step(*args)
+            coarse.append(out[0])
+            return out
+
+        integ._a_pass, integ.coarse.step = rec_pass, rec_step
+        start = (integ.sa, integ.sc, integ.lam0.copy(), integ.lamB0.copy())
+        integ.advance(10, hist)
+        return integ, start, passes, coarse
+
+    integ, (sa, sc, lam0, lamB0), passes, coarse = window(1e-14)
+    assert len(passes) == 4 and integ.iters[10] == 4
+    m, i, z, W = integ.m, integ.iface, integ.zpos, integ.W_B
+    vB0, vBf = sc.v[i], coarse[0].v[i]
+    tau = np.arange(1, m + 1)[:, None] / m
+    scale = max(np.abs((1 - tau) * vB0 + tau * vBf).max(), np.abs(sa.v[z]).max(),
+                1e-9 / integ.DT)
+    rho = []
+    for dlam, g in passes[1:]:
+        lamB_m = 2.0 * (lam0 + (dlam[:-1].sum(axis=0) + 0.5 * dlam[-1]) / m) - lamB0
+        vBm = vBf - W @ (lamB_m - lamB0)
+        r = (vB0 + vBm)[None, :] - np.vstack([sa.v[z], g[:-1]]) - g
+        rho.append(np.abs(r).max() / scale)
+    assert 1e-2 < rho[0] < 0.5 and rho[1] < rho[0] / 5  # the wheels' effect, contracting
+    for tol, n_passes in ((rho[0] / 2.5, 3), (rho[0] / 1.9, 2)):
+        integ, *_ = window(tol)
+        assert integ.iters[10] == n_passes and integ.unconverged == 0, tol
 
 
 @pytest.mark.parametrize("coupling", COUPLINGS)

@@ -63,6 +63,9 @@ References
 
 from __future__ import annotations
 
+import os
+import sys
+import traceback
 import warnings
 from dataclasses import replace
 
@@ -90,6 +93,9 @@ MAX_SETUP = 2e11
 """Largest ``m^2 n_i^3 / 2`` (operations of PH's recursion matrices, minutes) accepted."""
 
 _CHUNK = 32  # right-hand sides solved at once when the operators are built
+
+_PACKAGE = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "")
+"""The directory of the ttbs package (with its separator): frames of files in it are ttbs's."""
 
 
 def cut_springs(system: System, kind: str, C: NDArray[np.int64]) -> tuple[sp.csr_matrix, ...]:
@@ -598,11 +604,11 @@ class LagrangeMTS(MTSIntegrator):
     def finish(self, hist: History) -> None:
         hist.iterations = self.iters
         if self.unconverged:
-            warnings.warn(
+            _warn_at_caller(
                 f"{self.unconverged} of {self.n_windows} windows: the interface velocity of "
                 f"the '{self.scheme}' coupling did not reach solver.tol = {self.s.tol:g} in "
                 f"solver.max_iter = {self.s.max_iter} corrections (the wheels on the "
-                "interface): raise max_iter, or lower solver.ratio", stacklevel=3)
+                "interface): raise max_iter, or lower solver.ratio")
         hist.cut(self.n_out + 1)
 
     def counters(self) -> dict[str, int]:
@@ -614,3 +620,12 @@ class LagrangeMTS(MTSIntegrator):
 
 def _sym(A: NDArray[np.float64]) -> NDArray[np.float64]:
     return 0.5 * (A + A.T)
+
+
+def _warn_at_caller(message: str) -> None:
+    """Warn ``message`` from the user's own call into ttbs: the frame that called the outermost
+    function of ttbs on the stack (``ttbs.simulate``, an integrator's ``run``), whichever path
+    led here (a fixed ``stacklevel`` names a frame of ttbs on some)."""
+    ours = [level for level, (frame, _) in enumerate(traceback.walk_stack(sys._getframe()), 1)
+            if frame.f_code.co_filename.startswith(_PACKAGE)]
+    warnings.warn(message, stacklevel=max(ours) + 1)
