@@ -75,14 +75,18 @@ def _newmark_from_rest(sub, rows, h, beta, gamma, steps):  # noqa: ANN001, ANN20
     return out
 
 
-@pytest.mark.parametrize("partition", ["bridge", "rail"])
-def test_the_interface_responses_are_newmark_steps_from_rest(partition) -> None:
+@pytest.mark.parametrize(("partition", "beta", "gamma"),
+                         [("bridge", 0.25, 0.5), ("rail", 0.25, 0.5), ("bridge", 0.3025, 0.6)])
+def test_the_interface_responses_are_newmark_steps_from_rest(partition, beta, gamma) -> None:
     """PH's ``R_d`` (A, every ``d < m``) and ``W_B`` (B, one step) against Newmark's rule
     written out with dense matrices; the pad cut has 86 interface DOFs (three blocks of
     right-hand sides, the last one partial), the bridge cut 32 (one). ``R_0 = gamma / (beta
-    dt) S_A^-1`` on the copies. Measured: 2.5e-15 (bridge) and 1.8e-15 (pads) of the largest
-    entry of ``R``, 3e-16 and 6e-16 of ``W_B``; the bound 1e-10 is round-off."""
-    integ = _integ("ph", partition)
+    dt) S_A^-1`` on the copies. Also with the case's other Newmark constants (``beta =
+    0.3025``, ``gamma = 0.6``: both subsystems step with them). Measured: 2.5e-15 (bridge) and
+    1.8e-15 (pads) of the largest entry of ``R``, 3e-16 and 6e-16 of ``W_B``; the bound 1e-10
+    is round-off."""
+    integ = _integ("ph", partition, **{"solver.beta": beta, "solver.gamma": gamma})
+    assert (integ.s.beta, integ.s.gamma) == (beta, gamma)
     s = integ.s
     assert len(integ.iface) == {"bridge": 32, "rail": 86}[partition]
     ref = _newmark_from_rest(integ.asys, integ.zpos, integ.dt, s.beta, s.gamma, integ.m)
@@ -324,15 +328,36 @@ def test_the_history_is_the_subsystems_motion(partition) -> None:
             np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12 * scale)
 
 
+@pytest.mark.parametrize("partition", ["bridge", "rail"])
+def test_the_ground_recorded_reads_zero(partition) -> None:
+    """A recorded DOF of -1 (the ground) is neither A's nor B's: it reads 0 in every row of
+    ``u``, ``v``, ``a`` and ``w``, while the DOFs recorded with it (A's first two, B's first)
+    move."""
+    system = _system(**{"solver.coupling": "gc", "solver.partition": partition})
+    probe = LagrangeMTS(system, np.zeros(0, dtype=np.int64))
+    a_dofs = np.sort(np.concatenate([probe.part.F, probe.part.C[probe.iface]]))
+    rec = np.array([-1, *a_dofs[:2], probe.part.C[0]], dtype=np.int64)
+    integ = LagrangeMTS(system, rec)
+    integ.rec_w = rec.copy()
+    h = _quiet_run(integ)
+    for x in (h.u, h.v, h.a, h.w):
+        assert not np.any(x[:, 0]) and np.all(np.abs(x[1:, 1:]).max(axis=0) > 0)
+
+
 # ----------------------------------------------------------------- refusals, warnings, ends
 def test_the_history_is_cut_to_the_steps_asked_for() -> None:
     """``t_end = 0.0302`` at ``dt = 1e-4``, ratio 4: 302 steps, 76 windows (304 fine steps
     run), the history cut to the 303 rows of the steps asked for; the iterations one per
-    window."""
+    window. ``t_end = dt``: one step, one window, two rows."""
     integ = _integ("ph", **{"solver.t_end": 0.0302})
     h = _quiet_run(integ)
     assert (integ.n_out, integ.n_windows, integ.n_steps, integ.n_rows) == (302, 76, 304, 304)
     assert h.u.shape[0] == 303 and len(h.iterations) == 76
+    # one step (t_end = dt): one window, the history its two rows
+    integ = _integ("ph", **{"solver.t_end": 1e-4})
+    h = _quiet_run(integ)
+    assert (integ.n_out, integ.n_windows, integ.n_steps, integ.n_rows) == (1, 1, 4, 4)
+    assert h.u.shape[0] == 2 and len(h.iterations) == 1
 
 
 @pytest.mark.parametrize("coupling", COUPLINGS)
@@ -636,6 +661,17 @@ def test_the_refusal_names_both_limits(coupling, monkeypatch) -> None:
     monkeypatch.setattr(gcmod, "MAX_SETUP", 1.0)
     LagrangeMTS(_system(**{"solver.coupling": "gc", "solver.ratio": 20}),
                 np.zeros(0, dtype=np.int64))
+
+
+def test_the_refusal_rounds_the_megabytes() -> None:
+    """The size in the refusal is ``m n_i^2`` 8-byte numbers in MB (1e6 bytes) to the unit:
+    pad cut (86 interface DOFs), ratio 46875: 2773.5 MB exactly, shown 2774 (Python's
+    rounding, half to even)."""
+    system = _system(**{"solver.coupling": "ph", "solver.partition": "rail",
+                        "solver.ratio": 46875})
+    with pytest.raises(CaseError, match=r"^solver\.coupling: 'ph' needs 46875 interface "
+                                        r"matrices of 86 x 86 here \(2774 MB, 7\.0e\+14 "):
+        LagrangeMTS(system, np.zeros(0, dtype=np.int64))
 
 
 # ----------------------------------------------------------------- the cut
