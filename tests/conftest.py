@@ -26,6 +26,8 @@ def has_module(name: str) -> bool:
 
 #: CHOLMOD (scikit-sparse) is installed: its factor path is tested too
 HAS_CHOLMOD = has_module("sksparse.cholmod")
+#: cholespy is installed (``ttbs[fast]``)
+HAS_CHOLESPY = has_module("cholespy")
 
 
 @pytest.fixture

@@ -18,7 +18,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 import ttbs.fem.factor
-from tests.conftest import HAS_CHOLMOD
+from tests.conftest import HAS_CHOLESPY, HAS_CHOLMOD
 from tests.core.test_fused_step import FACTORS
 from ttbs.errors import SolverError
 from ttbs.fem.factor import SPDFactor, available_backends
@@ -154,6 +154,20 @@ def test_cholmods_factor_of_a_star_by_hand(n: int) -> None:
     b = np.linspace(-1.0, 2.0, n)
     x = np.linalg.solve(A.toarray(), b)
     assert np.abs(f.solve(b) - x).max() <= 1e-15 * np.abs(x).max()
+
+
+@pytest.mark.skipif(not HAS_CHOLESPY, reason="cholespy is not installed")
+def test_cholespy_solves_integer_right_hand_sides() -> None:
+    """cholespy's solve takes float arrays only: an integer vector and an integer block of 3
+    columns are converted first, and solve as the dense matrix (measured 2e-16; 1e-15).
+
+    Catches: the conversion to float dropped (cholespy then refuses the integer array)."""
+    A = _star(64)
+    f = SPDFactor(A, max_band=-1, backend="cholespy")
+    for b in (np.arange(64), np.arange(192).reshape(64, 3)):
+        x = np.linalg.solve(A.toarray(), b.astype(float))
+        got = f.solve(b)
+        assert got.dtype == np.float64 and np.abs(got - x).max() <= 1e-15 * np.abs(x).max()
 
 
 def test_an_empty_matrix() -> None:
