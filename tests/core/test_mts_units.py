@@ -192,6 +192,8 @@ def test_windows_that_reach_max_iter_are_committed_and_counted() -> None:
     msgs = [str(w.message) for w in rec if "did not converge" in str(w.message)]
     assert msgs == ["275 of 275 windows did not converge to solver.tol = 1e-12 in "
                     "solver.max_iter = 2 passes: raise max_iter, or lower solver.ratio"]
+    # the warning names the caller's own line (here: this test's call of run)
+    assert [w.filename for w in rec if "did not converge" in str(w.message)] == [__file__]
     ref = MTSIntegrator(_system(**{"solver.coupling": "iterated"}),
                         np.zeros(0, dtype=np.int64)).run()
     assert len(h.time) == len(ref.time) == 1101
@@ -271,3 +273,168 @@ def test_mts_refuses_a_case_without_a_coarse_side() -> None:
                 "train.vehicles": [{"type": "ice3-coach", "count": 1}]}))
             MTSIntegrator(system, np.zeros(0, dtype=np.int64))
         assert (exc.value.key, exc.value.message) == (key, msg)
+
+
+def test_the_staggered_group_is_the_largest_power_of_two_within_its_bounds() -> None:
+    """Windows a unit of the staggered coupling: the largest power of two within ``CHUNK //
+    m`` (128 steps a compiled call), a 200th of the windows and, on the moving track window,
+    ``shift / (v DT)`` (the metres a window runs; v = 300 km/h, DT = 4e-4 s: 1/30 m); one for
+    the iterated coupling. By hand: 275 windows -> 1; 400 -> 2; 400 of ratio 128 -> 1 (128 //
+    128); 3200 -> 16 (32 and 16); 3200 with a shift of 0.15 m -> 4 (4.5 windows a shift)."""
+    from ttbs.integrate.uts import CHUNK
+
+    assert CHUNK == 128
+    for extra, windows, group in (
+            ({}, 275, 1), ({"solver.t_end": 0.16}, 400, 2),
+            ({"solver.t_end": 5.12, "solver.ratio": 128}, 400, 1),
+            ({"solver.t_end": 1.28}, 3200, 16),
+            ({"solver.t_end": 1.28, "track.window": {"ahead": 20.0, "behind": 10.0,
+                                                     "shift": 0.15}}, 3200, 4),
+            ({"solver.t_end": 1.28, "solver.coupling": "iterated"}, 3200, 1)):
+        system = _system(**{"solver.coupling": "staggered", **extra})
+        assert system.speed == pytest.approx(300 / 3.6)
+        integ = MTSIntegrator(system, np.zeros(0, dtype=np.int64))
+        assert (integ.n_windows, integ.group) == (windows, group), extra
+        assert integ.n_units == -(-windows // group)
+
+
+def _spy_coarse(integ):  # noqa: ANN001, ANN202
+    """Record every coarse step of ``integ`` (its start state, its result, its load)."""
+    calls = []
+    step = integ.coarse.step
+
+    def spy(sc, index, extra=None):  # noqa: ANN001, ANN202
+        out = step(sc, index, extra)
+        calls.append((sc, out[0], None if extra is None else extra.copy()))
+        return out
+
+    integ.coarse.step = spy
+    return calls
+
+
+def _check_the_passes(integ, h, calls):  # noqa: ANN001, ANN202
+    """Each window stops at the first pass whose C interface state (the C DOFs that K_FC,
+    C_FC reach) is within ``tol`` of the previous pass's (the first pass: of the predictor's
+    end state), relative with floors 1e-9 m and 1e-9 m / DT (the module docstring), or at
+    ``max_iter``. Returns the checks where the displacement half alone fails, and those where
+    the velocity's floor alone meets it."""
+    p, s, DT = integ.part, integ.s, integ.DT
+    iface = np.flatnonzero(np.asarray(abs(p.K_FC).sum(0) + abs(p.C_FC).sum(0)).ravel())
+    k, only_u, floor, ratio = 0, 0, 0, []
+    for n in h.iterations:
+        c0 = calls[k][0]
+        a = c0.a if s.predictor == "constant-acceleration" else 0.0 * c0.a
+        pu, pv = (c0.u + DT * c0.v + 0.5 * DT**2 * a)[iface], (c0.v + DT * a)[iface]
+        for j in range(n):
+            u, v = calls[k + j][1].u[iface], calls[k + j][1].v[iface]
+            du, dv = np.abs(u - pu).max(), np.abs(v - pv).max()
+            ok_u = du <= s.tol * max(np.abs(u).max(), 1e-9)
+            ok_v = dv <= s.tol * max(np.abs(v).max(), 1e-9 / DT)
+            assert (ok_u and ok_v) == (j == n - 1) or (j == n - 1 == s.max_iter - 1)
+            only_u += ok_v and not ok_u
+            floor += ok_u and ok_v and dv > s.tol * np.abs(v).max()
+            if dv > 0:
+                ratio.append(du / (0.5 * DT * dv))
+            pu, pv = u, v
+        k += n
+    assert k == len(calls)
+    return only_u, floor, np.array(ratio)
+
+
+def test_each_window_stops_at_the_first_pass_that_meets_the_tolerance() -> None:
+    """The iterated coupling's convergence test against the rule written out here, pass by
+    pass (each coarse step recorded). Newmark's end states satisfy ``u1 = u0 + DT (v0 + v1) /
+    2``, and so does the predictor's, so a pass changes C's interface displacement by ``DT /
+    2`` times its velocity change (measured: to 6e-11): the displacement half is the stricter
+    only where ``max |u| < DT max |v| / 2``, at a zero crossing of the whole interface, which
+    the free vibration of the span after the train has left has at ``DT = 0.01 s`` (measured:
+    4 checks of 420 at ``tol = 1e-3``, one window ending at 7 % of ``DT |v| / 2``); the
+    velocity's floor decides where the span has not been reached (the coach 15 m short of it:
+    measured 275 checks of 536, at 1e-20 .. 1e-11 m/s)."""
+    import warnings
+
+    for extra, key, least in (
+            ({"solver.dt": 1e-3, "solver.ratio": 10, "solver.t_end": 1.0, "solver.tol": 1e-3},
+             "u", 2),
+            ({"track.approach": [30.0, 10.0], "train.head": 5.0}, "floor", 100)):
+        system = _system(**{"solver.coupling": "iterated", **extra})
+        integ = MTSIntegrator(system, np.zeros(0, dtype=np.int64))
+        calls = _spy_coarse(integ)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            h = integ.run()
+        only_u, floor, ratio = _check_the_passes(integ, h, calls)
+        assert (only_u if key == "u" else floor) >= least, (only_u, floor)
+        if key == "u":
+            np.testing.assert_allclose(ratio, 1.0, rtol=1e-9)
+
+
+def test_the_average_transfer_is_the_trapezoidal_impulse_of_the_interface_springs() -> None:
+    """``transfer = "average"``: C's load over window ``w`` is ``2 q_mean - load_(w-1)``,
+    ``q_mean`` the trapezoidal mean over the window's fine instants of ``q = -(K_CF u_F +
+    C_CF v_F)`` (from F's recorded states) and ``load_(-1) = q`` at t = 0, so that Newmark's
+    trapezoidal load ``(load_(w-1) + load_w) / 2`` is the mean: against the coarse steps' own
+    loads (the last pass of each window), from a start whose F velocities are perturbed (the
+    static start has ``C_CF v_F = 0``). Measured: 5e-16 of the load."""
+    system = _system(**{"solver.coupling": "iterated", "solver.transfer": "average",
+                        "solver.t_end": 0.004})
+    integ = MTSIntegrator(system, np.arange(system.n, dtype=np.int64))
+    p, m = integ.part, integ.m
+    calls = _spy_coarse(integ)
+    start, _ = integ.initial_state()
+    v = start.v.copy()
+    v[p.F] += 1e-3 * np.random.default_rng(3).standard_normal(len(p.F))
+    assert np.abs(p.C_CF @ start.v[p.F]).max() == 0.0
+    assert np.abs(p.C_CF @ v[p.F]).max() > 100.0  # N, against 4.7e5 N of K_CF u_F
+    h = integ.run(initial=State(start.u, v, start.a))
+    q = np.array([-(p.K_CF @ h.u[j][p.F] + p.C_CF @ h.v[j][p.F]) for j in range(len(h.u))])
+    got = np.array([calls[i][2] for i in np.cumsum(h.iterations) - 1])
+    assert len(got) == integ.n_windows == 10
+    load = q[0]
+    for w in range(integ.n_windows):
+        r = q[w * m : (w + 1) * m + 1]
+        load = 2.0 * (0.5 * r[0] + r[1:-1].sum(axis=0) + 0.5 * r[-1]) / m - load
+        np.testing.assert_allclose(got[w], load, rtol=0, atol=1e-14 * np.abs(q).max())
+
+
+def test_a_singular_contact_is_refused_in_the_compiled_window() -> None:
+    """Two rigid contacts of one wheel at one point: the staggered coupling's compiled window
+    (both steppers compiled) refuses the singular contact equations with the message whole,
+    the numerical error not chained. Exact."""
+    from dataclasses import replace
+
+    from ttbs.errors import SolverError
+    from ttbs.integrate.base import History
+
+    system = _system(**{"solver.coupling": "staggered"})
+    cs = system.contacts
+    two = replace(cs, offset=np.full(2, cs.offset[0]), dof=np.full(2, cs.dof[0]),
+                  k=np.full(2, np.inf), c=np.zeros(2), load=cs.load[:2], G=None,
+                  line=cs.line[:2])
+    integ = MTSIntegrator(replace(system, contacts=two), np.zeros(0, dtype=np.int64))
+    assert integ.compiled
+    hist = History.empty(integ.n_rows, integ.dt, integ.rec, 2, integ.rec_w)
+    zero = np.zeros(system.n)
+    integ.begin(State(zero, zero, zero), hist)
+    with pytest.raises(SolverError, match=r"^the contact equations are singular: check the "
+                       r"contact stiffness$") as exc:
+        integ.advance(0, hist)
+    assert exc.value.__cause__ is None and exc.value.__suppress_context__
+
+
+@pytest.mark.parametrize("window", [None, {"ahead": 20.0, "behind": 10.0, "shift": 5.0}],
+                         ids=["whole-track", "moving-window"])
+def test_the_warning_of_unconverged_windows_names_the_callers_line(window) -> None:
+    """Through ``ttbs.simulate``, on the whole track or the moving window (the package's
+    frames between the caller and the warning differ by two): the warning names the line of
+    the caller's call, in this file."""
+    import ttbs
+
+    case = load_case("default").with_updates({
+        **SMALL, "solver.coupling": "iterated", "solver.tol": 1e-12, "solver.max_iter": 2,
+        "solver.t_end": 0.02, "track.window": window})
+    with pytest.warns(UserWarning) as rec:
+        ttbs.simulate(case)
+    hits = [w for w in rec if "did not converge" in str(w.message)]
+    assert [w.filename for w in hits] == [__file__]
+    assert str(hits[0].message).startswith("50 of 50 windows did not converge")

@@ -37,8 +37,10 @@ References
 
 from __future__ import annotations
 
+import sys
 import warnings
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import scipy.sparse as sp
@@ -114,6 +116,20 @@ def make_partition(system: System, kind: str):
     part = Partition(kind, F, C, coupling, damping, block(K, C, F), block(Cm, C, F), iface)
     whole = system.whole()
     return part, whole.restrict(F, keep_contacts=True), whole.restrict(C, keep_contacts=False)
+
+
+_PACKAGE = Path(__file__).resolve().parents[1]  # src/ttbs
+
+
+def _warn_user(message: str) -> None:
+    """``warnings.warn(message)`` naming the first frame outside the ttbs package: the user's
+    own call into it (``ttbs.simulate``, an integrator's ``run``, through the moving window or
+    not), however many of the package's frames come between."""
+    frame, level = sys._getframe(0), 1  # level 1: this frame
+    while frame is not None and Path(frame.f_code.co_filename).resolve().is_relative_to(
+            _PACKAGE):
+        frame, level = frame.f_back, level + 1
+    warnings.warn(message, stacklevel=level)
 
 
 def _hermite(tau: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
@@ -488,10 +504,10 @@ class MTSIntegrator(Integrator):
     def finish(self, hist: History) -> None:
         hist.iterations = self.iters
         if self.unconverged:
-            warnings.warn(
+            _warn_user(
                 f"{self.unconverged} of {self.n_windows} windows did not converge to solver.tol "
                 f"= {self.s.tol:g} in solver.max_iter = {self.s.max_iter} passes: raise "
-                "max_iter, or lower solver.ratio", stacklevel=3)
+                "max_iter, or lower solver.ratio")
         hist.cut(self.n_out + 1)
 
     def factor_info(self) -> dict[str, dict[str, object]]:
