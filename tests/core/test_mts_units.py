@@ -320,6 +320,7 @@ def _check_the_passes(integ, h, calls):  # noqa: ANN001, ANN202
     the velocity's floor alone meets it."""
     p, s, DT = integ.part, integ.s, integ.DT
     iface = np.flatnonzero(np.asarray(abs(p.K_FC).sum(0) + abs(p.C_FC).sum(0)).ravel())
+    assert np.array_equal(p.iface_C, iface)  # the bridge cut: every deck DOF
     k, only_u, floor, ratio = 0, 0, 0, []
     for n in h.iterations:
         c0 = calls[k][0]
