@@ -439,3 +439,21 @@ def test_the_warning_of_unconverged_windows_names_the_callers_line(window) -> No
     hits = [w for w in rec if "did not converge" in str(w.message)]
     assert [w.filename for w in hits] == [__file__]
     assert str(hits[0].message).startswith("50 of 50 windows did not converge")
+
+
+def test_ratio_one_with_a_damped_newmark_is_uts() -> None:
+    """``beta = 0.3025, gamma = 0.6`` (Newmark with numerical damping): MTS at ratio 1,
+    iterated to ``tol = 1e-12``, equals UTS with the same parameters, so both sides step with
+    the case's ``beta`` and ``gamma`` (not Newmark's defaults 1/4, 1/2). Measured: 3e-16 of
+    the peak displacement, 9e-12 of the peak acceleration."""
+    from ttbs.integrate.base import INTEGRATORS
+
+    upd = {"solver.ratio": 1, "solver.coupling": "iterated", "solver.tol": 1e-12,
+           "solver.beta": 0.3025, "solver.gamma": 0.6, "solver.t_end": 0.05}
+    system = _system(**upd)
+    rec = np.arange(0, system.n, 5, dtype=np.int64)
+    mts = MTSIntegrator(system, rec).run()
+    uts = INTEGRATORS["uts"](_system(**upd, **{"solver.method": "uts"}), rec).run()
+    assert mts.iterations.max() > 1
+    for x, y in ((mts.u, uts.u), (mts.a, uts.a)):
+        np.testing.assert_allclose(x, y, rtol=0, atol=1e-10 * np.abs(y).max())
