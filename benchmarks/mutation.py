@@ -158,7 +158,8 @@ MODULES: dict[str, tuple[str, list[str]]] = {
         "tests/test_window.py::test_mts_on_the_window", "tests/core/test_mts_units.py",
         "tests/test_gc_ph.py::test_accelerated_iterated_coupling_converges_in_fewer_passes",
         "tests/core/test_window_integrator.py::test_a_window_over_uniform_track_keeps_fs_"
-        "factorization"]),
+        "factorization",
+        "tests/core/test_window_integrator.py::test_the_work_of_every_window_is_counted"]),
     # the dual couplings (GC, PH, conserving)
     "gc": ("src/ttbs/integrate/gc.py", [
         "tests/test_gc_ph.py", "tests/core/test_integrators.py", "tests/core/test_gc_units.py"]),
