@@ -203,17 +203,19 @@ def test_the_first_dofs_of_each_side_are_recorded_in_full_and_in_displacement(sy
     """Recorded: F's and C's first DOFs (local index 0 on each side) and another of each, in
     full and in displacement only (``rec_w``, the deck's twist and end rotations use it): the
     displacement-only record equals the full record's displacement at every row (C's
-    interpolated inside a window the same way), each column moves, and the passes a window are
-    integers (one each for the staggered coupling)."""
+    interpolated inside a window the same way), each column moves, the ground (``-1``) reads
+    zero, and the passes a window are integers (one each for the staggered coupling)."""
     integ = MTSIntegrator(system, np.zeros(0, dtype=np.int64))
     p = integ.part
-    rec = np.array([p.F[0], p.C[0], p.F[len(p.F) // 2], p.C[len(p.C) // 2]], dtype=np.int64)
+    rec = np.array([p.F[0], p.C[0], p.F[len(p.F) // 2], p.C[len(p.C) // 2], -1],
+                   dtype=np.int64)
     i = MTSIntegrator(system, rec)
     i.rec_w = rec
     h = i.run()
-    assert h.w.shape == h.u.shape == (1101, 4)
+    assert h.w.shape == h.u.shape == (1101, 5)
     np.testing.assert_array_equal(h.w, h.u)
-    assert (np.abs(h.u[1:]).max(axis=0) > 0).all()
+    assert (np.abs(h.u[1:, :4]).max(axis=0) > 0).all()
+    assert not h.u[:, 4].any() and not h.v[:, 4].any() and not h.a[:, 4].any()
     assert h.iterations.dtype == np.int64
     if system.case.solver.coupling == "staggered":
         assert (h.iterations == 1).all()
@@ -457,3 +459,41 @@ def test_ratio_one_with_a_damped_newmark_is_uts() -> None:
     assert mts.iterations.max() > 1
     for x, y in ((mts.u, uts.u), (mts.a, uts.a)):
         np.testing.assert_allclose(x, y, rtol=0, atol=1e-10 * np.abs(y).max())
+
+
+def test_a_run_shorter_than_a_step_is_one_step() -> None:
+    """``t_end`` of one step and of half a step: one fine step (``ceil(t_end / dt)``, at least
+    one), one window, the history its two instants."""
+    for t_end in (1e-4, 0.5e-4):
+        integ = MTSIntegrator(_system(**{"solver.coupling": "staggered", "solver.t_end": t_end}),
+                              np.zeros(1, dtype=np.int64))
+        assert (integ.n_out, integ.n_windows, integ.n_steps) == (1, 1, 4)
+        h = integ.run()
+        assert len(h.time) == h.u.shape[0] == 2 and h.time[-1] == pytest.approx(1e-4)
+
+
+def test_aitkens_first_update_of_a_window_is_relaxed_by_the_case_relaxation() -> None:
+    """``acceleration = "aitken"``, ``relaxation = 0.4``: the first update of every window is
+    ``x + 0.4 (xt - x)`` (``w_1 = solver.relaxation``, ``ttbs.integrate.accel``), against the
+    accelerator's own inputs, recorded. Measured: exact to round-off (1e-16 of x)."""
+    system = _system(**{"solver.coupling": "iterated", "solver.acceleration": "aitken",
+                        "solver.relaxation": 0.4, "solver.t_end": 0.01})
+    integ = MTSIntegrator(system, np.zeros(0, dtype=np.int64))
+    calls, first = [], []
+    update, reset = integ.accel.update, integ.accel.reset
+
+    def spy_update(x, xt):  # noqa: ANN001, ANN202
+        out = update(x, xt)
+        calls.append((x.copy(), xt.copy(), out.copy()))
+        return out
+
+    def spy_reset():  # noqa: ANN202
+        first.append(len(calls))
+        reset()
+
+    integ.accel.update, integ.accel.reset = spy_update, spy_reset
+    h = integ.run()
+    firsts = [calls[k] for k in first if k < len(calls)]
+    assert len(firsts) == integ.n_windows == 25 and (h.iterations > 2).all()
+    for x, xt, out in firsts:
+        np.testing.assert_allclose(out, x + 0.4 * (xt - x), rtol=0, atol=1e-14 * np.abs(x).max())
