@@ -122,14 +122,15 @@ _PACKAGE = Path(__file__).resolve().parents[1]  # src/ttbs
 
 
 def _warn_user(message: str) -> None:
-    """``warnings.warn(message)`` naming the first frame outside the ttbs package: the user's
-    own call into it (``ttbs.simulate``, an integrator's ``run``, through the moving window or
-    not), however many of the package's frames come between."""
-    frame, level = sys._getframe(0), 1  # level 1: this frame
-    while frame is not None and Path(frame.f_code.co_filename).resolve().is_relative_to(
-            _PACKAGE):
+    """``warnings.warn(message)`` naming the caller of the outermost frame of the ttbs package
+    on the stack: the user's own call into it (``ttbs.simulate``, an integrator's ``run``,
+    through the moving window or not), however many frames come between."""
+    frame, level, outermost = sys._getframe(0), 1, 1  # level 1: this frame
+    while frame is not None:
+        if Path(frame.f_code.co_filename).resolve().is_relative_to(_PACKAGE):
+            outermost = level
         frame, level = frame.f_back, level + 1
-    warnings.warn(message, stacklevel=level)
+    warnings.warn(message, stacklevel=outermost + 1)
 
 
 def _hermite(tau: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
