@@ -497,3 +497,34 @@ def test_aitkens_first_update_of_a_window_is_relaxed_by_the_case_relaxation() ->
     assert len(firsts) == integ.n_windows == 25 and (h.iterations > 2).all()
     for x, xt, out in firsts:
         np.testing.assert_allclose(out, x + 0.4 * (xt - x), rtol=0, atol=1e-14 * np.abs(x).max())
+
+
+def test_the_compiled_window_run_as_python_is_the_compiled_one(monkeypatch) -> None:
+    """One staggered window through ``kernels.mts_windows`` and the fused steps it calls run
+    as Python (numba's ``py_func``: every index checked, which compiled code does not) and
+    compiled: the same histories and states to the last bit. Catches an argument that would
+    index past its array (C's recording arguments in the call are empty)."""
+    from ttbs.integrate import kernels
+    from ttbs.integrate.base import History
+
+    def window(python: bool):  # noqa: ANN202
+        system = _system(**{"solver.coupling": "staggered", "solver.ratio": 2,
+                            "solver.t_end": 2e-4})
+        integ = MTSIntegrator(system, np.arange(0, system.n, 3, dtype=np.int64))
+        assert integ.compiled and integ.n_windows == 1
+        start, P = integ.initial_state()
+        hist = History.empty(integ.n_rows, integ.dt, integ.rec, system.contacts.n, integ.rec_w)
+        hist.record(0, start, P)
+        integ.begin(start, hist)
+        with monkeypatch.context() as mp:
+            if python:
+                mp.setattr(kernels, "mts_windows", kernels.mts_windows.py_func)
+                mp.setattr(kernels, "fused_steps", kernels.fused_steps.py_func)
+            integ.advance(0, hist)
+        return hist, integ
+
+    (h, i), (hp, ip) = window(False), window(True)
+    assert np.abs(h.u[-1]).max() > 0.0
+    for x, y in ((h.u, hp.u), (h.v, hp.v), (h.a, hp.a), (h.P, hp.P), (i.sc.u, ip.sc.u),
+                 (i.sf.u, ip.sf.u), (i.q_start, ip.q_start)):
+        assert np.array_equal(x, y)
