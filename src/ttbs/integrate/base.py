@@ -29,6 +29,25 @@ from ttbs.integrate.initial import initial_state
 from ttbs.integrate.stepper import Rows, State
 from ttbs.model.system import System
 
+_PACKAGE = Path(__file__).resolve().parents[1]  # src/ttbs
+
+
+def warn_user(message: str) -> None:
+    """``warnings.warn(message)`` naming the caller of the outermost frame of the ttbs package
+    on the stack: the user's own call into it (``ttbs.simulate``, an integrator's ``run``,
+    through the moving window or not), however many frames come between. A fixed
+    ``stacklevel`` names a frame of ttbs on some path, and the first frame outside the package
+    can be a wrapper between two of its frames (mutmut's trampolines are)."""
+    import sys
+    import warnings
+
+    frame, level, outermost = sys._getframe(0), 1, 1  # level 1: this frame
+    while frame is not None:
+        if Path(frame.f_code.co_filename).resolve().is_relative_to(_PACKAGE):
+            outermost = level
+        frame, level = frame.f_back, level + 1
+    warnings.warn(message, stacklevel=outermost + 1)
+
 Progress = Callable[[int, int], None]
 Observer = Callable[[float, State], None]
 BLOCK = 512

@@ -63,10 +63,6 @@ References
 
 from __future__ import annotations
 
-import os
-import sys
-import traceback
-import warnings
 from dataclasses import replace
 
 import numpy as np
@@ -76,7 +72,7 @@ from numpy.typing import NDArray
 
 from ttbs.errors import CaseError
 from ttbs.integrate.accel import InterfaceAccelerator
-from ttbs.integrate.base import BLOCK, History, check_finite
+from ttbs.integrate.base import BLOCK, History, check_finite, warn_user
 from ttbs.integrate.mts import MTSIntegrator, _hermite, make_partition
 from ttbs.integrate.newmark import Newmark
 from ttbs.integrate.stepper import State, Stepper
@@ -94,7 +90,6 @@ MAX_SETUP = 2e11
 
 _CHUNK = 32  # right-hand sides solved at once when the operators are built
 
-_PACKAGE = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "")
 """The directory of the ttbs package (with its separator): frames of files in it are ttbs's."""
 
 
@@ -604,7 +599,7 @@ class LagrangeMTS(MTSIntegrator):
     def finish(self, hist: History) -> None:
         hist.iterations = self.iters
         if self.unconverged:
-            _warn_at_caller(
+            warn_user(
                 f"{self.unconverged} of {self.n_windows} windows: the interface velocity of "
                 f"the '{self.scheme}' coupling did not reach solver.tol = {self.s.tol:g} in "
                 f"solver.max_iter = {self.s.max_iter} corrections (the wheels on the "
@@ -620,12 +615,3 @@ class LagrangeMTS(MTSIntegrator):
 
 def _sym(A: NDArray[np.float64]) -> NDArray[np.float64]:
     return 0.5 * (A + A.T)
-
-
-def _warn_at_caller(message: str) -> None:
-    """Warn ``message`` from the user's own call into ttbs: the frame that called the outermost
-    function of ttbs on the stack (``ttbs.simulate``, an integrator's ``run``), whichever path
-    led here (a fixed ``stacklevel`` names a frame of ttbs on some)."""
-    ours = [level for level, (frame, _) in enumerate(traceback.walk_stack(sys._getframe()), 1)
-            if frame.f_code.co_filename.startswith(_PACKAGE)]
-    warnings.warn(message, stacklevel=max(ours) + 1)

@@ -37,10 +37,7 @@ References
 
 from __future__ import annotations
 
-import sys
-import warnings
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 import scipy.sparse as sp
@@ -48,7 +45,7 @@ from numpy.typing import NDArray
 
 from ttbs.errors import CaseError
 from ttbs.integrate import kernels
-from ttbs.integrate.base import BLOCK, History, Integrator, check_finite, register
+from ttbs.integrate.base import BLOCK, History, Integrator, check_finite, register, warn_user
 from ttbs.integrate.newmark import Newmark
 from ttbs.integrate.stepper import Interface, Rows, State, Stepper
 from ttbs.model.system import System
@@ -116,21 +113,6 @@ def make_partition(system: System, kind: str):
     part = Partition(kind, F, C, coupling, damping, block(K, C, F), block(Cm, C, F), iface)
     whole = system.whole()
     return part, whole.restrict(F, keep_contacts=True), whole.restrict(C, keep_contacts=False)
-
-
-_PACKAGE = Path(__file__).resolve().parents[1]  # src/ttbs
-
-
-def _warn_user(message: str) -> None:
-    """``warnings.warn(message)`` naming the caller of the outermost frame of the ttbs package
-    on the stack: the user's own call into it (``ttbs.simulate``, an integrator's ``run``,
-    through the moving window or not), however many frames come between."""
-    frame, level, outermost = sys._getframe(0), 1, 1  # level 1: this frame
-    while frame is not None:
-        if Path(frame.f_code.co_filename).resolve().is_relative_to(_PACKAGE):
-            outermost = level
-        frame, level = frame.f_back, level + 1
-    warnings.warn(message, stacklevel=outermost + 1)
 
 
 def _hermite(tau: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
@@ -505,7 +487,7 @@ class MTSIntegrator(Integrator):
     def finish(self, hist: History) -> None:
         hist.iterations = self.iters
         if self.unconverged:
-            _warn_user(
+            warn_user(
                 f"{self.unconverged} of {self.n_windows} windows did not converge to solver.tol "
                 f"= {self.s.tol:g} in solver.max_iter = {self.s.max_iter} passes: raise "
                 "max_iter, or lower solver.ratio")
