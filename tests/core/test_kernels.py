@@ -209,8 +209,8 @@ def test_the_residual_operator_keeps_the_upper_triangle_of_symmetric_matrices_on
 def test_the_residual_operators_symmetry_test_and_pattern_at_their_edges() -> None:
     """The symmetry test at its bound: an asymmetry of exactly 1e-13 of the largest entry
     (``K[1, 0] = 1e-13`` with ``K[0, 1] = 0`` and a largest entry 1, so that the two sides of
-    the bound are the same float) is symmetric, a damping matrix of one off-diagonal entry
-    is not; the union pattern keeps an entry where ``|K| + |M|`` equals ``|C|`` (they must add,
+    the bound are the same float) is symmetric, a damping or a stiffness matrix of one
+    off-diagonal entry is not; the union pattern keeps an entry where ``|K| + |M|`` equals ``|C|`` (they must add,
     not cancel), checked by the residual against the dense products; a matrix of 100 DOFs
     keeps ``int32`` columns. It would catch ``<`` for ``<=``, one entry taken as symmetric,
     the pattern as a difference, the ``int32`` threshold."""
@@ -222,6 +222,8 @@ def test_the_residual_operators_symmetry_test_and_pattern_at_their_edges() -> No
     assert kernels.residual_operator(K, eye, 0 * eye, c)[-1] is True
     C1 = sp.csr_matrix(([0.5], ([0], [4])), shape=(n, n))
     assert kernels.residual_operator(eye, eye, C1, c)[-1] is False
+    zero = sp.csr_matrix((n, n))
+    assert kernels.residual_operator(C1, zero, zero, c)[-1] is False  # K of one entry alone
     # an entry of K and C at (0, 3) of equal size and no mass there: in the pattern
     K2 = sp.csr_matrix(([2.0, 2.0], ([0, 3], [3, 0])), shape=(n, n)) + 4 * eye
     C2 = sp.csr_matrix(([2.0, 2.0], ([0, 3], [3, 0])), shape=(n, n)) + eye
