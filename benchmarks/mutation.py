@@ -13,8 +13,11 @@ Usage (mutmut and the test dependencies installed, ttbs itself need not be)::
     python benchmarks/mutation.py [--modules newmark,contact] [--source DIR] [--out DIR]
                                   [--before] [--functions PATTERNS] [--tests PATHS]
 
-``--source`` is the project to mutate (default: this checkout); ``--before`` uses the test
-selection of the suite before issue 13 (``BEFORE``), for the kill rate before its tests.
+``--fresh`` re-runs the survivors of a finished run (or the mutants ``--functions`` names) in
+its ``--work`` directory, each in a fresh process (``rerun_fresh``: for what the forked workers
+cannot run). ``--source`` is the project to mutate (default: this checkout); ``--before`` uses
+the test selection of the suite before issue 13 (``BEFORE``), for the kill rate before its
+tests.
 ``tests/test_mutation.py`` (marked ``slow``) runs the Newmark module this way and checks its
 result.
 """
@@ -325,6 +328,46 @@ def collect(work: Path, module: str, out: Path, names: list[str]) -> dict[str, i
     return counts
 
 
+def rerun_fresh(work: Path, module: str, out: Path, names: list[str],
+                tests: list[str] | None) -> dict[str, int]:
+    """The mutants of a finished run in ``work`` whose names match ``names`` (its survivors
+    when none is given), each run again in a fresh process (``MUTANT_UNDER_TEST`` set, the
+    scratch copy's tests as they are now: copy new tests into ``work/mutants/tests`` first),
+    against ``tests`` (default: the module's selection). For what mutmut's forked workers
+    cannot run: they hung at no CPU with CHOLMOD loaded, and a warning's frame is one deeper
+    under their trampolines. Writes ``<out>/<module>-fresh.txt``."""
+    mdir = work / "mutants"
+    if not names:
+        names = [m.group(1) for m in re.finditer(r"(?m)^\s*(\S+): survived$", subprocess.run(
+            ["mutmut", "results"], cwd=work, capture_output=True, text=True,
+            check=False).stdout)]
+    src = (mdir / MODULES[module][0]).read_text()
+    dotted = MODULES[module][0].removeprefix("src/").removesuffix(".py").replace("/", ".")
+    found = [f"{dotted}.{m.group(1)}" for m in re.finditer(
+        r"(?m)^def ((?:x_\w+|xǁ\w+ǁ\w+)__mutmut_\d+)\(", src)]
+    todo = [n for n in found if any(fnmatch.fnmatch(n, p) for p in names)]
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
+           "MPLBACKEND": "Agg", "PYTHONPATH": f"{mdir / 'src'}{os.pathsep}{mdir}"}
+    if module in COMPILED:
+        env["NUMBA_DISABLE_JIT"] = "1"
+    sel = [t for t in (tests or MODULES[module][1])]
+    counts: dict[str, int] = {}
+    lines = []
+    for name in todo:
+        try:
+            r = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p",
+                                "no:cacheprovider", *sel], cwd=mdir,
+                               env={**env, "MUTANT_UNDER_TEST": name}, capture_output=True,
+                               text=True, timeout=600, check=False)
+            status = {0: "survived", 5: "no tests"}.get(r.returncode, "killed")
+        except subprocess.TimeoutExpired:
+            status = "timeout"
+        counts[status] = counts.get(status, 0) + 1
+        lines.append(f"{name}: {status}")
+    (out / f"{module}-fresh.txt").write_text("\n".join(lines) + "\n")
+    return counts
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--modules", default=",".join(m for m in MODULES if m != "irregularity"))
@@ -336,6 +379,9 @@ def main() -> None:
                     help="mutant-name patterns (comma-separated) instead of FUNCTIONS")
     ap.add_argument("--tests", default=None,
                     help="test selection (comma-separated paths) instead of the module's")
+    ap.add_argument("--fresh", action="store_true",
+                    help="re-run the survivors (or --functions) of the finished run in --work, "
+                         "each in a fresh process (rerun_fresh)")
     args = ap.parse_args()
     if shutil.which("mutmut") is None:
         sys.exit("mutmut is not installed: python -m pip install mutmut")
@@ -344,6 +390,13 @@ def main() -> None:
           f"{'no tests':>9}{'kill rate':>10}{'wall (s)':>10}")
     for module in args.modules.split(","):
         work = args.work / module
+        if args.fresh:
+            c = rerun_fresh(work, module, args.out, args.functions.split(",") if args.functions
+                            else [], args.tests.split(",") if args.tests else None)
+            print(f"{module:<14}{sum(c.values()):>8}{c.get('killed', 0):>8}"
+                  f"{c.get('timeout', 0):>8}{c.get('survived', 0):>9}{c.get('no tests', 0):>9}"
+                  f"{'':>10}{'':>10}  (fresh processes)", flush=True)
+            continue
         prepare(args.source.resolve(), work, module, args.before,
                 args.tests.split(",") if args.tests else None)
         names = (args.functions.split(",") if args.functions else FUNCTIONS.get(module, []))
