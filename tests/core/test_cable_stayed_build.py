@@ -887,7 +887,7 @@ def test_tensions_that_do_not_hold_the_deck_are_refused(kw, monkeypatch) -> None
     assert small(**kw).info["anchorage_residual"] < 1e-11 * scale
     bmax = seen["b"]
     monkeypatch.setattr(np.linalg, "lstsq", wrong(3e-6 * scale / bmax))
-    with pytest.raises(ValueError) as err:
+    with pytest.raises(ValueError, match="^the dead-load conditions cannot all hold") as err:
         small(**kw)
     m = re.fullmatch(r"the dead-load conditions cannot all hold \(residual (\S+) m\): two stays "
                      r"share one condition; change the layout", str(err.value))
@@ -896,7 +896,7 @@ def test_tensions_that_do_not_hold_the_deck_are_refused(kw, monkeypatch) -> None
     monkeypatch.setattr(np.linalg, "lstsq", wrong(0.3e-6 * scale / bmax))
     assert small(**kw).info["anchorage_residual"] == pytest.approx(0.3e-6 * scale, rel=1e-4)
     monkeypatch.setattr(np.linalg, "lstsq", wrong(0.0, (2, 0.0)))
-    with pytest.raises(ValueError) as err:
+    with pytest.raises(ValueError, match="^the dead-load state needs stay 2 ") as err:
         small(**kw)
     assert {k: sub.info["stays"][2][k] for k in ("tower", "side", "plane_y", "x")} == {
         "tower": 1, "side": "main", "plane_y": 10.0, "x": 85.0}
