@@ -16,8 +16,11 @@ import pytest
 
 ROOT = Path(__file__).parents[1]
 # equivalent mutants of newmark.py (docs/verification.md): integrate_linear's n = M.shape[1]
-# (M is square), and the sparse solve of the initial acceleration taken for n = 1 too
-EQUIVALENT = {f"ttbs.integrate.newmark.x_integrate_linear__mutmut_{i}" for i in (5, 20, 29)}
+# (M is square), and the sparse solve of the initial acceleration taken for n = 1 too; the
+# predictors' shortcuts for a coefficient of exactly 1 or 0 (``c == 2.0``, ``c != 1.0``: the
+# general ``out -= c * x`` then does the same)
+EQUIVALENT = ({f"ttbs.integrate.newmark.x_integrate_linear__mutmut_{i}" for i in (5, 20, 29)}
+              | {f"ttbs.integrate.newmark.xǁNewmarkǁpredictors__mutmut_{i}" for i in (25, 29)})
 
 
 @pytest.mark.slow

@@ -210,10 +210,10 @@ def test_the_residual_operators_symmetry_test_and_pattern_at_their_edges() -> No
     """The symmetry test at its bound: an asymmetry of exactly 1e-13 of the largest entry
     (``K[1, 0] = 1e-13`` with ``K[0, 1] = 0`` and a largest entry 1, so that the two sides of
     the bound are the same float) is symmetric, a damping or a stiffness matrix of one
-    off-diagonal entry is not; the union pattern keeps an entry where ``|K| + |M|`` equals ``|C|`` (they must add,
-    not cancel), checked by the residual against the dense products; a matrix of 100 DOFs
-    keeps ``int32`` columns. It would catch ``<`` for ``<=``, one entry taken as symmetric,
-    the pattern as a difference, the ``int32`` threshold."""
+    off-diagonal entry is not; the union pattern keeps an entry where ``|K| + |M|`` equals
+    ``|C|`` (they must add, not cancel), checked by the residual against the dense products;
+    a matrix of 100 DOFs keeps ``int32`` columns. It would catch ``<`` for ``<=``, one entry
+    taken as symmetric, the pattern as a difference, the ``int32`` threshold."""
     n = 6
     c = np.array([0.25e-3, 1.0, 1.0, -0.5e-3])
     eye = sp.identity(n, format="csr")
