@@ -234,20 +234,14 @@ class SPDFactor:
         d = f.D()
         if not np.all(d > 0.0):
             raise SolverError(_NOT_PD)
-        # the solves compiled as SuperLU's (ttbs.fem.ldl): CHOLMOD's L D L^T of A[P][:, P],
-        # its strictly lower L and the inverse pivots, so that a time step runs in one compiled
-        # call with CHOLMOD's ordering too (CHOLMOD's own solve cannot be called from it)
+        # the solves compiled as SuperLU's: CHOLMOD's L D L^T of A[P][:, P], so that a time
+        # step runs in one compiled call with CHOLMOD's ordering too (CHOLMOD's own solve
+        # cannot be called from it)
         L, D = f.L_D()
-        L = sp.csc_matrix(sp.tril(L, -1))
-        L.sort_indices()
         P = np.asarray(f.P(), dtype=np.int64)
         order = np.empty_like(P)
         order[P] = np.arange(self.n)  # (P b)[order[i]] = b[i]
-        self._ldl = (order, L.indptr.astype(np.int64), L.indices.astype(np.int64),
-                     np.ascontiguousarray(L.data), 1.0 / np.asarray(D.diagonal()))
-        self.compiled = (0, *self._ldl, np.zeros((0, 1)))
-        self.fill = int(L.nnz + self.n)
-        self.solve_entries = 2 * L.nnz + self.n
+        self.fill = self._use_ldl(order, L, np.asarray(D.diagonal())) + self.n  # with diagonal
 
     def _factor_cholespy(self, A: sp.csr_matrix) -> None:
         from cholespy import CholeskySolverD, MatrixType
@@ -276,13 +270,20 @@ class SPDFactor:
         if not (np.array_equal(lu.perm_r, lu.perm_c) and np.all(d > 0.0)):
             raise SolverError(_NOT_PD)
         self.fill = int(lu.L.nnz + lu.U.nnz)  # SuperLU's L and U go: the solves need L alone
-        # the vector solves: compiled, with L and the pivots alone (ttbs.fem.ldl)
-        L = sp.csc_matrix(sp.tril(lu.L, -1))
+        self._use_ldl(np.asarray(lu.perm_r, dtype=np.int64), lu.L, d)
+
+    def _use_ldl(self, order: NDArray[np.int64], L: sp.spmatrix, d: NDArray[np.float64]) -> int:
+        """The compiled solves (:mod:`ttbs.fem.ldl`) of ``P A P^T = L D L^T`` (``order``: the
+        row order of ``P``, ``(P b)[order[i]] = b[i]``): ``L``'s strictly lower entries (CSC)
+        and the inverse pivots ``1 / d``, read twice and once a solve. Returns the count of
+        those entries of ``L``."""
+        L = sp.csc_matrix(sp.tril(L, -1))
         L.sort_indices()
-        self._ldl = (np.asarray(lu.perm_r, dtype=np.int64), L.indptr.astype(np.int64),
-                     L.indices.astype(np.int64), np.ascontiguousarray(L.data), 1.0 / d)
+        self._ldl = (order, L.indptr.astype(np.int64), L.indices.astype(np.int64),
+                     np.ascontiguousarray(L.data), 1.0 / d)
         self.compiled = (0, *self._ldl, np.zeros((0, 1)))
         self.solve_entries = 2 * L.nnz + self.n
+        return int(L.nnz)
 
     # -- solves --------------------------------------------------------------------------------
 

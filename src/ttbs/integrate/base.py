@@ -13,7 +13,9 @@ from __future__ import annotations
 
 import os
 import pickle
+import sys
 import time as _time
+import warnings
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -38,9 +40,6 @@ def warn_user(message: str) -> None:
     through the moving window or not), however many frames come between. A fixed
     ``stacklevel`` names a frame of ttbs on some path, and the first frame outside the package
     can be a wrapper between two of its frames (mutmut's trampolines are)."""
-    import sys
-    import warnings
-
     frame, level, outermost = sys._getframe(0), 1, 1  # level 1: this frame
     while frame is not None:
         if Path(frame.f_code.co_filename).resolve().is_relative_to(_PACKAGE):
