@@ -69,8 +69,8 @@ def test_backends_found_by_their_modules(monkeypatch) -> None:
 def test_a_time_steppers_factor_is_one_the_compiled_solves_take(monkeypatch) -> None:
     """``compiled=True`` (a time stepper's factor) tries only the backends whose factor the
     compiled solves take: with all three installed CHOLMOD and SuperLU (not cholespy, whose
-    factor cannot be read: a step on it ran in Python, on the band here, 2.4 times the
-    step), with cholespy only SuperLU; without, the first available (the backends faked).
+    factor cannot be read: with it first the default case's stepper kept the band, 2.2 times
+    the step), with cholespy only SuperLU; without, the first available (the backends faked).
     A star of 64 with ``cholespy`` faked first takes SuperLU's factor, compiled. Exact.
 
     Catches: cholespy let into a stepper's factor, CHOLMOD left out of it, the default

@@ -109,11 +109,11 @@ class SPDFactor:
     compiled
         Only the backends whose factor the compiled solves take (:data:`COMPILED_BACKENDS`:
         CHOLMOD where installed, SuperLU), for a time stepper, whose whole step is one
-        compiled call: cholespy's factor cannot be read, and a step on it runs in Python (the
-        default case with cholespy installed took the band, 100.6 us a step against 41.4 us
-        on SuperLU's compiled factor). The sparse trial then factorizes with each of them and
-        keeps the one whose solve reads fewest entries (the default case: CHOLMOD's 12,403
-        against SuperLU's 13,137; a step 47.6 us against 41.4 us measured on a busy machine).
+        compiled call: cholespy's factor cannot be read (with cholespy installed the default
+        case's stepper kept the band, 2.2 times SuperLU's step: ``benchmarks/step_backends.py``).
+        The sparse trial then factorizes with each of them and keeps the one whose solve reads
+        fewest entries (the default case: CHOLMOD's 12,403 against SuperLU's 13,137; its step
+        1.03 times SuperLU's).
 
     Attributes
     ----------
