@@ -215,27 +215,41 @@ def add_pair_products(q, sign, Kp, Ki, Kx, Cp, Ci, Cx, u, v):  # pragma: no cove
 @njit(cache=True, nogil=True, inline="always")
 def _residual_into(res, Rp, Ri, X3, sym, S):  # pragma: no cover - compiled
     """``res += -K u + V v + A a`` (:func:`newmark_residual`'s pass over the union pattern)
-    with the state read from ``S``, the interleaved ``(-u, v, a)`` of each DOF."""
+    with the state read from ``S``, the interleaved ``(-u, v, a)`` of each DOF.
+
+    ``X3`` and ``S`` are read through flat views and every index is unsigned: a signed index
+    costs numba a test for a negative value (counted from the end) at each read, and these
+    tests were a fifth of the pass (measured: 11.1 against 8.9 us on 2612 DOFs, the same
+    sums in the same order)."""
     n = res.shape[0]
+    X = X3.reshape(X3.size)
+    T = S.reshape(S.size)
+    one, two, three = np.uint64(1), np.uint64(2), np.uint64(3)
     if sym:
         for r in range(n):
-            s0, s1, s2 = S[r, 0], S[r, 1], S[r, 2]
-            q0 = Rp[r]
+            r3 = three * np.uint64(r)
+            s0, s1, s2 = T[r3], T[r3 + one], T[r3 + two]
+            q0 = np.uint64(Rp[r])
+            q1 = np.uint64(Rp[r + 1])
             acc = res[r]
-            if q0 < Rp[r + 1]:  # the diagonal
-                acc += X3[q0, 0] * s0 + X3[q0, 1] * s1 + X3[q0, 2] * s2
-            for q in range(q0 + 1, Rp[r + 1]):
-                j = Ri[q]
-                k0, k1, k2 = X3[q, 0], X3[q, 1], X3[q, 2]
-                acc += k0 * S[j, 0] + k1 * S[j, 1] + k2 * S[j, 2]
+            if q0 < q1:  # the diagonal
+                d = three * q0
+                acc += X[d] * s0 + X[d + one] * s1 + X[d + two] * s2
+            for q in range(q0 + one, q1):
+                j = np.uint64(Ri[q])
+                j3 = three * j
+                q3 = three * q
+                k0, k1, k2 = X[q3], X[q3 + one], X[q3 + two]
+                acc += k0 * T[j3] + k1 * T[j3 + one] + k2 * T[j3 + two]
                 res[j] += k0 * s0 + k1 * s1 + k2 * s2
             res[r] = acc
         return
     for r in range(n):
         acc = res[r]
-        for q in range(Rp[r], Rp[r + 1]):
-            j = Ri[q]
-            acc += X3[q, 0] * S[j, 0] + X3[q, 1] * S[j, 1] + X3[q, 2] * S[j, 2]
+        for q in range(np.uint64(Rp[r]), np.uint64(Rp[r + 1])):
+            j3 = three * np.uint64(Ri[q])
+            q3 = three * q
+            acc += X[q3] * T[j3] + X[q3 + one] * T[j3 + one] + X[q3 + two] * T[j3 + two]
         res[r] = acc
 
 
@@ -422,22 +436,72 @@ def fused_steps(j0, count, F, Rp, Ri, X3, sym, u, v, a, c, loads, fdofs, fw,
     return u1, v1, acc1, P, done, status, clock
 
 
+def interface_pattern(K, C):  # noqa: ANN001, ANN201 - sparse in, arrays out
+    """The rows of ``K`` and ``C`` (same shape) with an entry in either, and the two on the
+    union of their patterns: ``(rows, indptr, indices, KC)``, ``indptr`` and ``indices``
+    unsigned (:func:`_residual_into` says why), ``KC`` the interleaved ``(K, C)`` of each
+    entry, flat, ``0`` where one of them has none. A row's sums over it run in its sorted
+    columns, as scipy's CSR products over sorted indices run: the added zeros change no sum."""
+    import scipy.sparse as sp
+
+    K, C = sp.csr_matrix(K), sp.csr_matrix(C)
+    pat = (abs(K) + abs(C)).tocsr()
+    rows = np.flatnonzero(np.diff(pat.indptr))
+    pat = sp.csr_matrix(pat[rows])
+    pat.sort_indices()
+    ncol = pat.shape[1]
+    key = np.repeat(np.arange(len(rows)), np.diff(pat.indptr)) * ncol + pat.indices
+    where = np.full(K.shape[0], -1)
+    where[rows] = np.arange(len(rows))
+    KC = np.zeros((pat.nnz, 2))
+    for c, X in enumerate((K, C)):
+        X = sp.csr_matrix(X)
+        X.sum_duplicates()
+        xr = where[np.repeat(np.arange(X.shape[0]), np.diff(X.indptr))]
+        KC[np.searchsorted(key, xr * ncol + X.indices), c] = X.data
+    return (rows.astype(np.int64), pat.indptr.astype(np.uint64), pat.indices.astype(np.uint64),
+            KC.ravel())
+
+
 @njit(cache=True, nogil=True, inline="always")
-def _pair_rows(Kp, Ki, Kx, Cp, Ci, Cx, x, y, i):  # pragma: no cover - compiled
-    """Row ``i`` of ``K x`` and of ``C y`` (CSR), each summed in CSR order."""
+def _pair_dots(Ip, Ii, KC, x, y, i):  # pragma: no cover - compiled
+    """Row ``i`` of ``K x`` and of ``C y`` on :func:`interface_pattern`'s arrays."""
     kx = 0.0
-    for q in range(Kp[i], Kp[i + 1]):
-        kx += Kx[q] * x[Ki[q]]
     cy = 0.0
-    for q in range(Cp[i], Cp[i + 1]):
-        cy += Cx[q] * y[Ci[q]]
+    one, two = np.uint64(1), np.uint64(2)
+    for q in range(Ip[i], Ip[i + 1]):
+        j = Ii[q]
+        kx += KC[two * q] * x[j]
+        cy += KC[two * q + one] * y[j]
     return kx, cy
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _state_dots(Ip, Ii, KC, u, v, a, with_a, i):  # pragma: no cover - compiled
+    """Row ``i`` of ``K u, K v, K a, C u, C v, C a`` (``K a``, ``C a`` zero without
+    ``with_a``) on :func:`interface_pattern`'s arrays, in one pass over the row."""
+    ku, kv, ka, cu, cv, ca = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    one, two = np.uint64(1), np.uint64(2)
+    for q in range(Ip[i], Ip[i + 1]):
+        j = Ii[q]
+        k = KC[two * q]
+        c = KC[two * q + one]
+        x, y = u[j], v[j]
+        ku += k * x
+        kv += k * y
+        cu += c * x
+        cv += c * y
+        if with_a:
+            z = a[j]
+            ka += k * z
+            ca += c * z
+    return ku, kv, ka, cu, cv, ca
 
 
 @njit(cache=True, nogil=True)
 def mts_windows(count, j0, m, fA, fc, fB, fclock, fC, uF, vF, aF, rows_f,
                 cA, cc, cB, cC, uC, vC, aC, no_rows, no_iface,
-                irows, KF, CF, KC, CC, coef_k, coef_c, const_acc, loads,
+                iface_f, iface_c, KC, CC, coef_k, coef_c, const_acc, loads,
                 average, q_start, load_star,
                 H, dH, tau, DT, ccols, cidx, wccols, wcidx, U, V, Aout, Wout, row0
                 ):  # pragma: no cover - compiled
@@ -454,9 +518,13 @@ def mts_windows(count, j0, m, fA, fc, fB, fclock, fC, uF, vF, aF, rows_f,
     C (C without contacts or moving forces); ``rows_f`` F's recording arguments of
     :func:`fused_steps` (its ``rec`` F's local DOF of every recorded column, -1 for C's and
     the ground: zero there, C's columns written after; its row is replaced a window);
-    ``KF, CF``: the CSR arrays of ``K_FC, C_FC`` on F's rows ``irows``; ``KC, CC`` those of
-    ``K_CF, C_CF``; ``coef_k, coef_c`` the predictor's coefficients of ``(u, v, a)`` at the
-    fine steps; ``loads`` F's extra loads (zero but on ``irows``, overwritten there).
+    ``iface_f``: :func:`interface_pattern` of ``K_FC, C_FC`` (F's rows that the coupling
+    reaches), ``iface_c`` that of ``K_CF, C_CF``; ``coef_k, coef_c`` the predictor's
+    coefficients of ``(u, v, a)`` at the fine steps; ``loads`` F's extra loads (zero but on
+    the rows of ``iface_f``, overwritten there); ``KC, CC`` the CSR arrays of ``K_CF, C_CF``
+    (:func:`fused_steps`'s sum of the interface load over the window). The interface's
+    products run over the rows with entries only, ``K`` and ``C`` in one pass (measured on
+    ``viaduct-10x32``: 2.8 us against 6.8 us a window for the predicted load, the same sums).
 
     Returns ``(uF, vF, aF, P, uC, vC, aC, q_start, load_star, fclock, done, status)``: F's and
     C's states after ``done`` windows, F's last contact forces, the interface load at the
@@ -465,8 +533,8 @@ def mts_windows(count, j0, m, fA, fc, fB, fclock, fC, uF, vF, aF, rows_f,
     is committed; the caller runs it the other way).
     """
     nC = uC.shape[0]
-    Kp, Ki, Kx = KF
-    Cp, Ci, Cx = CF
+    irows, Ip, Ii, IKC = iface_f
+    crows, Cp, Ci, CKC = iface_c
     Kcp, Kci, Kcx = KC
     Ccp, Cci, Ccx = CC
     rec, Uf, Vf, Af, wrec, Wf, Pf, _ = rows_f
@@ -476,11 +544,7 @@ def mts_windows(count, j0, m, fA, fc, fB, fclock, fC, uF, vF, aF, rows_f,
     for g in range(count):
         for i in range(irows.shape[0]):
             r = irows[i]
-            ku, cu = _pair_rows(Kp, Ki, Kx, Cp, Ci, Cx, uC, uC, i)
-            kv, cv = _pair_rows(Kp, Ki, Kx, Cp, Ci, Cx, vC, vC, i)
-            ka, ca = 0.0, 0.0
-            if const_acc:
-                ka, ca = _pair_rows(Kp, Ki, Kx, Cp, Ci, Cx, aC, aC, i)
+            ku, kv, ka, cu, cv, ca = _state_dots(Ip, Ii, IKC, uC, vC, aC, const_acc, i)
             for k in range(m):
                 loads[k, r] = -((coef_k[k, 0] * ku + coef_k[k, 1] * kv + coef_k[k, 2] * ka)
                                 + (coef_c[k, 0] * cu + coef_c[k, 1] * cv + coef_c[k, 2] * ca))
@@ -496,11 +560,12 @@ def mts_windows(count, j0, m, fA, fc, fB, fclock, fC, uF, vF, aF, rows_f,
         fclock = clock
         if status:
             return uF, vF, aF, P, uC, vC, aC, q_start, load_star, fclock, g, 1
-        q_end = np.empty(nC)
+        q_end = np.zeros(nC)
+        for i in range(crows.shape[0]):
+            ku, cv = _pair_dots(Cp, Ci, CKC, u1, v1, i)
+            q_end[crows[i]] = 0.0 - (ku + cv)
         load_c = np.empty((1, nC))
         for i in range(nC):
-            ku, cv = _pair_rows(Kcp, Kci, Kcx, Ccp, Cci, Ccx, u1, v1, i)
-            q_end[i] = 0.0 - (ku + cv)
             if average:
                 load_c[0, i] = 2.0 * ((q[i] + 0.5 * q_end[i]) / m) - load_star[i]
             else:

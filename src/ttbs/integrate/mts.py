@@ -232,7 +232,7 @@ class MTSIntegrator(Integrator):
         tau = self.dt * np.arange(1, m + 1)
         one, zero = np.ones_like(tau), np.zeros_like(tau)
         self._c_args = (
-            self._iface_rows.astype(np.int64), csr(self._K_FC_i), csr(self._C_FC_i),
+            kernels.interface_pattern(p.K_FC, p.C_FC), kernels.interface_pattern(p.K_CF, p.C_CF),
             csr(p.K_CF), csr(p.C_CF), np.column_stack([one, tau, 0.5 * tau * tau]),
             np.column_stack([zero, one, tau]), s.predictor == "constant-acceleration")
         self._c_loads = np.zeros((m, len(p.F)))  # F's extra loads: zero off the interface
