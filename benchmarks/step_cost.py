@@ -59,17 +59,18 @@ def best_of(f, reps: int = 3) -> float:
 
 @njit(cache=False)
 def _solve_loop(kind, perm, Lp, Li, Lx, dinv, cbT, b, count):
-    x = b
+    x = np.empty_like(b)
+    work = np.empty_like(b)
     for _ in range(count):
-        x = ldl.factor_solve(kind, perm, Lp, Li, Lx, dinv, cbT, b)
+        ldl.factor_solve_into(kind, perm, Lp, Li, Lx, dinv, cbT, b, work, x)
     return x
 
 
 def solve_time(factor, n: int, count: int) -> float:
     """One solve with ``factor``: its compiled substitutions (``ttbs.fem.ldl``) timed in a
-    compiled loop, as the steps call them (no Python call in the figure: a 96-DOF solve
-    costs 2.5 us through ``factor.solve`` and 0.6 us compiled); ``factor.solve`` for a factor
-    without compiled solves."""
+    compiled loop, as the steps call them (into room allocated once; no Python call in the
+    figure: a 96-DOF solve costs 2.5 us through ``factor.solve`` and 0.6 us compiled);
+    ``factor.solve`` for a factor without compiled solves."""
     b = np.random.default_rng(0).normal(size=n)
     if factor.compiled is not None:
         _solve_loop(*factor.compiled, b, 1)

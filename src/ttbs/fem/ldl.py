@@ -21,7 +21,25 @@ def ldl_solve(perm, Lp, Li, Lx, dinv, b):  # pragma: no cover - compiled
     (``(P b)[perm[i]] = b[i]``), ``Lp, Li, Lx`` the strictly lower entries of ``L`` (CSC),
     ``dinv`` the inverse pivots ``1 / D``."""
     n = b.shape[0]
-    y = np.empty(n)
+    x = np.empty(n)
+    ldl_solve_into(perm, Lp, Li, Lx, dinv, b, np.empty(n), x)
+    return x
+
+
+@njit(cache=True, nogil=True)
+def ldl_solve_into(perm, Lp, Li, Lx, dinv, b, y, x):  # pragma: no cover - compiled
+    """:func:`ldl_solve` into ``x``, with ``y`` (``n``) the room of the substitutions: no
+    allocation (a time step's solves). ``x`` may be ``b``."""
+    ldl_substitute(perm, Lp, Li, Lx, dinv, b, y)
+    for i in range(b.shape[0]):
+        x[i] = y[perm[i]]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def ldl_substitute(perm, Lp, Li, Lx, dinv, b, y):  # pragma: no cover - compiled
+    """The substitutions of :func:`ldl_solve`: ``y`` the solution in the factor's order
+    (``x[i] = y[perm[i]]``)."""
+    n = b.shape[0]
     for i in range(n):
         y[perm[i]] = b[i]
     for j in range(n):
@@ -33,10 +51,6 @@ def ldl_solve(perm, Lp, Li, Lx, dinv, b):  # pragma: no cover - compiled
         for q in range(Lp[j], Lp[j + 1]):
             s -= Lx[q] * y[Li[q]]
         y[j] = s
-    x = np.empty(n)
-    for i in range(n):
-        x[i] = y[perm[i]]
-    return x
 
 
 @njit(cache=True, nogil=True)
@@ -45,9 +59,27 @@ def band_solve(cbT, perm, b):  # pragma: no cover - compiled
     ``cbT[j, i] = L[j + i, j]`` (LAPACK's lower band storage ``dpbtrf`` gives, transposed so
     that each column of ``L`` is contiguous); the same substitutions as ``dpbtrs``, in one
     compiled call with the two permutations."""
+    n = b.shape[0]
+    out = np.empty(n)
+    band_solve_into(cbT, perm, b, np.empty(n), out)
+    return out
+
+
+@njit(cache=True, nogil=True)
+def band_solve_into(cbT, perm, b, x, out):  # pragma: no cover - compiled
+    """:func:`band_solve` into ``out``, with ``x`` (``n``) the room of the substitutions.
+    ``out`` may be ``b``."""
+    band_substitute(cbT, perm, b, x)
+    for k in range(b.shape[0]):
+        out[perm[k]] = x[k]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def band_substitute(cbT, perm, b, x):  # pragma: no cover - compiled
+    """The substitutions of :func:`band_solve`: ``x`` the solution in the factor's order
+    (``out[perm[k]] = x[k]``)."""
     n, width = cbT.shape
     kd = width - 1
-    x = np.empty(n)
     for k in range(n):
         x[k] = b[perm[k]]
     for j in range(n):
@@ -62,10 +94,6 @@ def band_solve(cbT, perm, b):  # pragma: no cover - compiled
         for i in range(1, m + 1):
             s -= cbT[j, i] * x[j + i]
         x[j] = s / cbT[j, 0]
-    out = np.empty(n)
-    for k in range(n):
-        out[perm[k]] = x[k]
-    return out
 
 
 @njit(cache=True, nogil=True)
@@ -75,6 +103,15 @@ def factor_solve(kind, perm, Lp, Li, Lx, dinv, cbT, b):  # pragma: no cover - co
     if kind == 0:
         return ldl_solve(perm, Lp, Li, Lx, dinv, b)
     return band_solve(cbT, perm, b)
+
+
+@njit(cache=True, nogil=True)
+def factor_solve_into(kind, perm, Lp, Li, Lx, dinv, cbT, b, work, x):  # pragma: no cover
+    """:func:`factor_solve` into ``x`` (``work``: ``n`` more of room), no allocation."""
+    if kind == 0:
+        ldl_solve_into(perm, Lp, Li, Lx, dinv, b, work, x)
+    else:
+        band_solve_into(cbT, perm, b, work, x)
 
 
 @njit(cache=True, nogil=True)

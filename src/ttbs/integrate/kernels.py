@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ttbs.fem.ldl import factor_solve
+from ttbs.fem.ldl import band_substitute, factor_solve, factor_solve_into, ldl_substitute
 
 
 @njit(cache=True, nogil=True)
@@ -253,6 +253,35 @@ def _residual_into(res, Rp, Ri, X3, sym, S):  # pragma: no cover - compiled
         res[r] = acc
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _solve_onto_state(kind, perm, Lp, Li, Lx, dinv, cbT, b, y, S, c, a0, a1
+                      ):  # pragma: no cover - compiled
+    """``du`` with ``S0 du = b`` (:func:`ttbs.fem.ldl.factor_solve`'s substitutions, ``y`` their
+    room) and the new state over the old in the interleaved ``S = (-u, v, a)``: ``u1 = u +
+    du``, ``v1 = pv + a1 du``, ``a1_ = pa + a0 du`` (:func:`newmark_residual`'s predictors,
+    ``c`` its coefficients), each DOF as its ``du`` leaves the factor's order: the solve's last
+    pass and the update in one (measured: 16.5 against 19.9 us on 2612 DOFs, the solve into
+    an array and then the update)."""
+    if kind == 0:
+        ldl_substitute(perm, Lp, Li, Lx, dinv, b, y)
+        for i in range(b.shape[0]):  # the ldl's x[i] = y[perm[i]]
+            _new_state(S, i, y[perm[i]], c, a0, a1)
+    else:
+        band_substitute(cbT, perm, b, y)
+        for k in range(b.shape[0]):  # the band's x[perm[k]] = y[k]
+            _new_state(S, perm[k], y[k], c, a0, a1)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _new_state(S, i, x, c, a0, a1):  # pragma: no cover - compiled
+    """DOF ``i`` of the interleaved state ``S`` after a step of ``du_i = x``."""
+    vi = S[i, 1]
+    ai = S[i, 2]
+    S[i, 0] = S[i, 0] - x
+    S[i, 1] = (-c[2] * vi - c[3] * ai) + a1 * x
+    S[i, 2] = (-vi / c[0] - c[1] * ai) + a0 * x
+
+
 @njit(cache=True, nogil=True)
 def fused_steps(j0, count, F, Rp, Ri, X3, sym, u, v, a, c, loads, fdofs, fw,
                 kind, perm, Lp, Li, Lx, dinv, cbT,
@@ -281,23 +310,41 @@ def fused_steps(j0, count, F, Rp, Ri, X3, sym, u, v, a, c, loads, fdofs, fw,
     off in place, and the new state written over the old. The state lives in one interleaved
     array ``S = (-u, v, a)`` a DOF for the whole call (the residual reads each DOF's three
     values from one cache line; the predictors ``pv, pa`` are formed where they are used),
-    unpacked into ``u, v, a`` at the end.
+    unpacked into ``u, v, a`` at the end (:func:`steps_on`, which :func:`mts_windows` calls on
+    states it keeps interleaved from window to window).
 
     Returns ``(u, v, a, P, done, status, clock)``: the state and forces after ``done`` steps;
     ``status`` 1 when step ``done`` found a stencil DOF without a Green cache slot (nothing of
     that step is done: the caller adds the slots and calls again from ``j0 + done``), else 0.
     ``clock`` is the Green cache's clock after the steps (one tick a step with contacts).
     """
-    n = u.shape[0]
+    S = _interleave(u, v, a)
+    P = np.zeros(D.shape[0])
+    done, status, clock = steps_on(
+        S, P, np.empty((3, u.shape[0])), j0, count, F, Rp, Ri, X3, sym, c, loads, fdofs, fw,
+        kind, perm, Lp, Li, Lx, dinv, cbT, D_all, N_all, dN_all, r_all, dr_all, D, Hw, Pw,
+        speed, c_over, k_over, inv_kappa, has_damper, G, slot_of, stamp, clock, Gs, D_last,
+        A_vehicle, a0, a1, rec, U, V, Aout, wrec, Wout, Pout, row0, Kp, Ki, Kxc, Cp, Ci, Cxc, q,
+        n_acc)
+    u1, v1, acc1 = _split(S)
+    return u1, v1, acc1, P, done, status, clock
+
+
+@njit(cache=True, nogil=True)
+def steps_on(S, P, ws, j0, count, F, Rp, Ri, X3, sym, c, loads, fdofs, fw,
+             kind, perm, Lp, Li, Lx, dinv, cbT,
+             D_all, N_all, dN_all, r_all, dr_all, D, Hw, Pw, speed, c_over, k_over,
+             inv_kappa, has_damper, G, slot_of, stamp, clock, Gs, D_last, A_vehicle, a0, a1,
+             rec, U, V, Aout, wrec, Wout, Pout, row0,
+             Kp, Ki, Kxc, Cp, Ci, Cxc, q, n_acc):  # pragma: no cover - compiled
+    """:func:`fused_steps` on the interleaved state ``S = (-u, v, a)`` ``(n, 3)``, advanced in
+    place, with the contact forces written into ``P`` ``(n_c,)`` and ``ws`` ``(3, n)`` the
+    room of the right-hand side and the solves (its content is not read): a step allocates
+    nothing but the contact solve's. Returns ``(done, status, clock)``."""
+    n = S.shape[0]
     nc = D.shape[0]
     w = D.shape[1] - 1
-    S = np.empty((n, 3))
-    for i in range(n):
-        S[i, 0] = -u[i]
-        S[i, 1] = v[i]
-        S[i, 2] = a[i]
-    res = np.empty(n)
-    P = np.zeros(nc)
+    res, y, work = ws[0], ws[1], ws[2]
     has_loads = loads.shape[0] > 0
     nf = fdofs.shape[1]
     slots = np.empty((nc, w), dtype=np.int64)
@@ -305,7 +352,7 @@ def fused_steps(j0, count, F, Rp, Ri, X3, sym, u, v, a, c, loads, fdofs, fw,
     W = Hw.copy()
     rho = np.empty(nc)
     rhs = np.empty(nc)
-    c0, c1, c2, c3 = c[0], c[1], c[2], c[3]
+    c2, c3 = c[2], c[3]
     done = 0
     status = 0
     for k in range(count):
@@ -340,7 +387,7 @@ def fused_steps(j0, count, F, Rp, Ri, X3, sym, u, v, a, c, loads, fdofs, fw,
                 res[d] += fw[j, i]
         _residual_into(res, Rp, Ri, X3, sym, S)
         if nc == 0:
-            du = factor_solve(kind, perm, Lp, Li, Lx, dinv, cbT, res)
+            _solve_onto_state(kind, perm, Lp, Li, Lx, dinv, cbT, res, work, S, c, a0, a1)
         else:
             r = r_all[j]
             dr = dr_all[j] if has_damper else r
@@ -361,7 +408,7 @@ def fused_steps(j0, count, F, Rp, Ri, X3, sym, u, v, a, c, loads, fdofs, fw,
                     for kk in range(w + 1):
                         W[i, kk] = Hw[i, kk]
             A = capacitance(G, slots, changed, Gs, W, Hw, A_vehicle, inv_kappa)
-            y = factor_solve(kind, perm, Lp, Li, Lx, dinv, cbT, res)
+            factor_solve_into(kind, perm, Lp, Li, Lx, dinv, cbT, res, work, y)
             for i in range(nc):  # rho: kappa-scaled gap (stencil_dot of u, pv, the slopes)
                 su = 0.0
                 for kk in range(w + 1):
@@ -384,22 +431,15 @@ def fused_steps(j0, count, F, Rp, Ri, X3, sym, u, v, a, c, loads, fdofs, fw,
                     if d < n:
                         sy += W[i, kk] * y[d]
                 rhs[i] = sy + rho[i]
-            P = np.linalg.solve(A, rhs)
+            P[:] = np.linalg.solve(A, rhs)
             for i in range(nc):  # the contact forces off the right-hand side, in place
                 p = P[i]
                 for kk in range(w + 1):
                     d = D[i, kk]
                     if d < n:
                         res[d] -= Hw[i, kk] * p
-            du = factor_solve(kind, perm, Lp, Li, Lx, dinv, cbT, res)
+            _solve_onto_state(kind, perm, Lp, Li, Lx, dinv, cbT, res, work, S, c, a0, a1)
             clock += 1
-        for i in range(n):  # the new state over the old (u1 = u + du, v1 = pv + a1 du, ...)
-            x = du[i]
-            vi = S[i, 1]
-            ai = S[i, 2]
-            S[i, 0] = S[i, 0] - x
-            S[i, 1] = (-c2 * vi - c3 * ai) + a1 * x
-            S[i, 2] = (-vi / c0 - c1 * ai) + a0 * x
         done = k + 1
         row = row0 + k
         for i in range(rec.shape[0]):
@@ -426,14 +466,7 @@ def fused_steps(j0, count, F, Rp, Ri, X3, sym, u, v, a, c, loads, fdofs, fw,
                 for qq in range(Cp[i], Cp[i + 1]):
                     cv += Cxc[qq] * S[Ci[qq], 1]
                 q[i] = q[i] - (-ku + cv)
-    u1 = np.empty(n)
-    v1 = np.empty(n)
-    acc1 = np.empty(n)
-    for i in range(n):
-        u1[i] = -S[i, 0]
-        v1[i] = S[i, 1]
-        acc1[i] = S[i, 2]
-    return u1, v1, acc1, P, done, status, clock
+    return done, status, clock
 
 
 def interface_pattern(K, C):  # noqa: ANN001, ANN201 - sparse in, arrays out
@@ -464,38 +497,63 @@ def interface_pattern(K, C):  # noqa: ANN001, ANN201 - sparse in, arrays out
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _pair_dots(Ip, Ii, KC, x, y, i):  # pragma: no cover - compiled
-    """Row ``i`` of ``K x`` and of ``C y`` on :func:`interface_pattern`'s arrays."""
+def _pair_dots(Ip, Ii, KC, S, i):  # pragma: no cover - compiled
+    """Row ``i`` of ``K u`` and of ``C v`` on :func:`interface_pattern`'s arrays, ``u, v``
+    read from the interleaved state ``S = (-u, v, a)``."""
     kx = 0.0
     cy = 0.0
     one, two = np.uint64(1), np.uint64(2)
     for q in range(Ip[i], Ip[i + 1]):
         j = Ii[q]
-        kx += KC[two * q] * x[j]
-        cy += KC[two * q + one] * y[j]
+        kx += KC[two * q] * -S[j, 0]
+        cy += KC[two * q + one] * S[j, 1]
     return kx, cy
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _state_dots(Ip, Ii, KC, u, v, a, with_a, i):  # pragma: no cover - compiled
+def _state_dots(Ip, Ii, KC, S, with_a, i):  # pragma: no cover - compiled
     """Row ``i`` of ``K u, K v, K a, C u, C v, C a`` (``K a``, ``C a`` zero without
-    ``with_a``) on :func:`interface_pattern`'s arrays, in one pass over the row."""
+    ``with_a``) on :func:`interface_pattern`'s arrays, in one pass over the row, the state read
+    from the interleaved ``S = (-u, v, a)``."""
     ku, kv, ka, cu, cv, ca = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     one, two = np.uint64(1), np.uint64(2)
     for q in range(Ip[i], Ip[i + 1]):
         j = Ii[q]
         k = KC[two * q]
         c = KC[two * q + one]
-        x, y = u[j], v[j]
+        x, y = -S[j, 0], S[j, 1]
         ku += k * x
         kv += k * y
         cu += c * x
         cv += c * y
         if with_a:
-            z = a[j]
+            z = S[j, 2]
             ka += k * z
             ca += c * z
     return ku, kv, ka, cu, cv, ca
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _interleave(u, v, a):  # pragma: no cover - compiled
+    """The interleaved state ``(-u, v, a)`` ``(n, 3)``."""
+    S = np.empty((u.shape[0], 3))
+    for i in range(u.shape[0]):
+        S[i, 0] = -u[i]
+        S[i, 1] = v[i]
+        S[i, 2] = a[i]
+    return S
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _split(S):  # pragma: no cover - compiled
+    """``u, v, a`` of an interleaved state (:func:`_interleave`)."""
+    n = S.shape[0]
+    u, v, a = np.empty(n), np.empty(n), np.empty(n)
+    for i in range(n):
+        u[i] = -S[i, 0]
+        v[i] = S[i, 1]
+        a[i] = S[i, 2]
+    return u, v, a
 
 
 @njit(cache=True, nogil=True)
@@ -532,60 +590,84 @@ def mts_windows(count, j0, m, fA, fc, fB, fclock, fC, uF, vF, aF, rows_f,
     of window ``done`` met a stencil DOF without a Green cache slot (nothing of that window
     is committed; the caller runs it the other way).
     """
+    nF = uF.shape[0]
     nC = uC.shape[0]
     irows, Ip, Ii, IKC = iface_f
     crows, Cp, Ci, CKC = iface_c
     Kcp, Kci, Kcx = KC
     Ccp, Cci, Ccx = CC
     rec, Uf, Vf, Af, wrec, Wf, Pf, _ = rows_f
+    D_all, slot_of = fB[9], fB[23]
     n_acc = m - 1 if average else 0
+    # both states interleaved for the whole call (steps_on), C's recorded DOFs kept at the
+    # window's start for the interpolation
+    SF, SC = _interleave(uF, vF, aF), _interleave(uC, vC, aC)
+    ws_f, ws_c = np.empty((3, nF)), np.empty((3, nC))
+    P, P_c = np.zeros(Pf.shape[1]), np.zeros(0)
+    c_u, c_v, c_a = np.empty(cidx.shape[0]), np.empty(cidx.shape[0]), np.empty(cidx.shape[0])
+    w_u, w_v = np.empty(wcidx.shape[0]), np.empty(wcidx.shape[0])
     q = np.empty(nC)
-    P = np.zeros(Pf.shape[1])
+    # the interface load at the window's start and end, C's load over the last window and
+    # over this one: two buffers each, swapped a window
+    q_a, q_b = q_start.copy(), np.empty(nC)
+    l_a, load_c = load_star.copy(), np.empty((1, nC))
     for g in range(count):
+        # a fine step of the window without a Green cache slot: stop before the window
+        for k in range(m):
+            for i in range(D_all.shape[1]):
+                for kk in range(D_all.shape[2]):
+                    if slot_of[D_all[j0 + g * m + k, i, kk]] < 0:
+                        uF, vF, aF = _split(SF)
+                        uC, vC, aC = _split(SC)
+                        return uF, vF, aF, P, uC, vC, aC, q_a, l_a, fclock, g, 1
         for i in range(irows.shape[0]):
             r = irows[i]
-            ku, kv, ka, cu, cv, ca = _state_dots(Ip, Ii, IKC, uC, vC, aC, const_acc, i)
+            ku, kv, ka, cu, cv, ca = _state_dots(Ip, Ii, IKC, SC, const_acc, i)
             for k in range(m):
                 loads[k, r] = -((coef_k[k, 0] * ku + coef_k[k, 1] * kv + coef_k[k, 2] * ka)
                                 + (coef_c[k, 0] * cu + coef_c[k, 1] * cv + coef_c[k, 2] * ca))
         if average:
             for i in range(nC):
-                q[i] = 0.5 * q_start[i]
+                q[i] = 0.5 * q_a[i]
         else:
             q[:] = 0.0
         r0 = row0 + g * m
-        u1, v1, a1, P1, _, status, clock = fused_steps(
-            j0 + g * m, m, *fA, uF, vF, aF, fc, loads, *fB, fclock, *fC,
+        _, _, fclock = steps_on(
+            SF, P, ws_f, j0 + g * m, m, *fA, fc, loads, *fB, fclock, *fC,
             rec, Uf, Vf, Af, wrec, Wf, Pf, r0, Kcp, Kci, Kcx, Ccp, Cci, Ccx, q, n_acc)
-        fclock = clock
-        if status:
-            return uF, vF, aF, P, uC, vC, aC, q_start, load_star, fclock, g, 1
-        q_end = np.zeros(nC)
+        q_b[:] = 0.0
         for i in range(crows.shape[0]):
-            ku, cv = _pair_dots(Cp, Ci, CKC, u1, v1, i)
-            q_end[crows[i]] = 0.0 - (ku + cv)
-        load_c = np.empty((1, nC))
+            ku, cv = _pair_dots(Cp, Ci, CKC, SF, i)
+            q_b[crows[i]] = 0.0 - (ku + cv)
         for i in range(nC):
             if average:
-                load_c[0, i] = 2.0 * ((q[i] + 0.5 * q_end[i]) / m) - load_star[i]
+                load_c[0, i] = 2.0 * ((q[i] + 0.5 * q_b[i]) / m) - l_a[i]
             else:
-                load_c[0, i] = q_end[i]
-        cu1, cv1, ca1, _, _, _, _ = fused_steps(0, 1, *cA, uC, vC, aC, cc, load_c, *cB, 0, *cC,
-                                                *no_rows, *no_iface)
+                load_c[0, i] = q_b[i]
+        for c in range(cidx.shape[0]):
+            d = cidx[c]
+            c_u[c], c_v[c], c_a[c] = -SC[d, 0], SC[d, 1], SC[d, 2]
+        for c in range(wcidx.shape[0]):
+            d = wcidx[c]
+            w_u[c], w_v[c] = -SC[d, 0], SC[d, 1]
+        steps_on(SC, P_c, ws_c, 0, 1, *cA, cc, load_c, *cB, 0, *cC, *no_rows, *no_iface)
         for k in range(m):
             row = r0 + k
             h0, h1, h2, h3 = H[0, k], H[1, k] * DT, H[2, k], H[3, k] * DT
             for c in range(ccols.shape[0]):
                 d = cidx[c]
                 col = ccols[c]
-                U[row, col] = h0 * uC[d] + h1 * vC[d] + h2 * cu1[d] + h3 * cv1[d]
-                V[row, col] = (dH[0, k] * uC[d] / DT + dH[1, k] * vC[d]
-                               + dH[2, k] * cu1[d] / DT + dH[3, k] * cv1[d])
-                Aout[row, col] = (1 - tau[k]) * aC[d] + tau[k] * ca1[d]
+                u1, v1 = -SC[d, 0], SC[d, 1]
+                U[row, col] = h0 * c_u[c] + h1 * c_v[c] + h2 * u1 + h3 * v1
+                V[row, col] = (dH[0, k] * c_u[c] / DT + dH[1, k] * c_v[c]
+                               + dH[2, k] * u1 / DT + dH[3, k] * v1)
+                Aout[row, col] = (1 - tau[k]) * c_a[c] + tau[k] * SC[d, 2]
             for c in range(wccols.shape[0]):
                 d = wcidx[c]
-                Wout[row, wccols[c]] = h0 * uC[d] + h1 * vC[d] + h2 * cu1[d] + h3 * cv1[d]
-        uF, vF, aF, P = u1, v1, a1, P1
-        uC, vC, aC = cu1, cv1, ca1
-        q_start, load_star = q_end, load_c[0]
-    return uF, vF, aF, P, uC, vC, aC, q_start, load_star, fclock, count, 0
+                Wout[row, wccols[c]] = (h0 * w_u[c] + h1 * w_v[c] + h2 * -SC[d, 0]
+                                        + h3 * SC[d, 1])
+        q_a, q_b = q_b, q_a
+        l_a[:] = load_c[0]
+    uF, vF, aF = _split(SF)
+    uC, vC, aC = _split(SC)
+    return uF, vF, aF, P, uC, vC, aC, q_a, l_a, fclock, count, 0
