@@ -256,6 +256,87 @@ def test_add_pair_products_is_q_plus_sign_k_u_plus_c_v() -> None:
     assert np.array_equal(q, q0)
 
 
+def test_the_interface_pattern_is_k_and_c_on_the_rows_with_entries() -> None:
+    """``interface_pattern(K, C)`` on 6 x 9 matrices with different patterns (row 1 only in
+    ``C``, row 3 in neither, row 4 only in ``K``, a duplicate entry summed): the rows with an
+    entry in either, their union pattern (sorted, unsigned), ``K`` and ``C`` interleaved on it
+    with zeros where one has none; and the row sums of ``_pair_dots`` and ``_state_dots`` on
+    it, the state read from the interleaved ``(-u, v, a)``, equal to scipy's products to the
+    last bit. It would catch a row kept without entries or dropped with them, ``K`` and ``C``
+    swapped or misplaced, a lost duplicate, the sign of ``u`` or the ``a`` terms wrong."""
+    rng = np.random.default_rng(12)
+    # K's row 0 unsorted, with column 2 twice (2 + 1); rows 1 and 3 empty
+    K = sp.csr_matrix((np.array([2.0, -1.5, 1.0, 1.25, -2.0, 4.0, 0.5]),
+                       np.array([2, 7, 2, 8, 0, 3, 6]), np.array([0, 3, 3, 5, 5, 6, 7])),
+                      shape=(6, 9))
+    C = sp.csr_matrix((np.array([0.25, 3.0, -0.5, 0.75, 1.5]), np.array([7, 1, 4, 0, 5]),
+                       np.array([0, 2, 3, 4, 4, 4, 5])), shape=(6, 9))
+    K_data = K.data.copy()
+    rows, Ip, Ii, KC = kernels.interface_pattern(K, C)
+    assert rows.tolist() == [0, 1, 2, 4, 5]
+    assert Ip.dtype == np.uint64 and Ii.dtype == np.uint64
+    assert Ip.tolist() == [0, 3, 4, 6, 7, 9]
+    assert Ii.tolist() == [1, 2, 7, 4, 0, 8, 3, 5, 6]
+    want = [[0.0, 3.0], [3.0, 0.0], [-1.5, 0.25], [0.0, -0.5], [-2.0, 0.75], [1.25, 0.0],
+            [4.0, 0.0], [0.0, 1.5], [0.5, 0.0]]
+    assert KC.tolist() == np.ravel(want).tolist()
+    assert np.array_equal(K.data, K_data) and not K.has_canonical_format  # K left as it was
+    u, v, a = rng.normal(size=(3, 9))
+    S = np.column_stack([-u, v, a])
+    Kc = K.copy()
+    Kc.sum_duplicates()  # scipy's products sum in the stored order: the summed, sorted K's
+    Ku, Kv, Ka, Cu, Cv, Ca = (X @ y for X in (Kc, C) for y in (u, v, a))
+    for i, r in enumerate(rows):
+        assert kernels._pair_dots(Ip, Ii, KC, S, i) == (Ku[r], Cv[r])
+        assert kernels._state_dots(Ip, Ii, KC, S, True, i) == (Ku[r], Kv[r], Ka[r], Cu[r],
+                                                              Cv[r], Ca[r])
+        assert kernels._state_dots(Ip, Ii, KC, S, False, i) == (Ku[r], Kv[r], 0.0, Cu[r],
+                                                               Cv[r], 0.0)
+
+
+@pytest.mark.parametrize("kind", FACTORS)
+def test_the_solves_into_room_and_onto_the_state_are_the_solve_and_the_newmark_update(
+        kind: str) -> None:
+    """``factor_solve_into`` (into room given, the result over ``b`` too) is ``factor_solve``
+    to the last bit, and ``_solve_onto_state`` is that solve followed by Newmark's update of
+    the interleaved state ``(-u, v, a)``, written out here: ``u1 = u + du``, ``v1 = pv + a1 du``
+    with ``pv = -(g/b - 1) v - dt (g/(2b) - 1) a``, ``a1_ = pa + a0 du`` with ``pa = -v/(b dt)
+    - (1/(2b) - 1) a`` (gamma 0.6, beta 0.3025: no coefficient 0 or 1), for the banded and the
+    sparse factors of a matrix whose factor order is not the identity. It would catch a DOF
+    updated with another's increment (the two permutations), a coefficient on the wrong term,
+    or the room written over before it is read."""
+    from ttbs.fem import ldl
+
+    n = 14
+    rng = np.random.default_rng(13)
+    B = rng.normal(size=(n, n)) * (np.abs(np.subtract.outer(range(n), range(n))) <= 2)
+    S0 = B @ B.T + n * np.eye(n)
+    order = rng.permutation(n)
+    f = SPDFactor(sp.csr_matrix(S0), order=order, backend=None if kind == "band" else kind)
+    assert f.kind == kind
+    assert not np.array_equal(f.compiled[1], np.arange(n))
+    b = rng.normal(size=n)
+    x = ldl.factor_solve(*f.compiled, b)
+    assert np.allclose(S0 @ x, b, rtol=0.0, atol=1e-12 * np.abs(b).max())
+    out, work = np.full(n, np.nan), np.full(n, np.nan)
+    ldl.factor_solve_into(*f.compiled, b, work, out)
+    assert np.array_equal(out, x)
+    bb = b.copy()
+    ldl.factor_solve_into(*f.compiled, bb, work, bb)
+    assert np.array_equal(bb, x)
+    g, be, dt = 0.6, 0.3025, 1e-3
+    c = np.array([be * dt, 0.5 / be - 1.0, g / be - 1.0, dt * (0.5 * g / be - 1.0)])
+    a0, a1 = 1.0 / (be * dt * dt), g / (be * dt)
+    u, v, a = rng.normal(size=(3, n))
+    S = np.column_stack([-u, v, a])
+    kernels._solve_onto_state(*f.compiled, b, np.full(n, np.nan), S, c, a0, a1)
+    pv = -(g / be - 1.0) * v - dt * (g / (2 * be) - 1.0) * a
+    pa = -v / (be * dt) - (1 / (2 * be) - 1.0) * a
+    assert _close(-S[:, 0], u + x)
+    assert _close(S[:, 1], pv + a1 * x)
+    assert _close(S[:, 2], pa + a0 * x)
+
+
 # -- the step kernels on a small model ---------------------------------------------------------
 # tests/core/test_fused_step.py holds the step kernels (fused_steps, mts_windows) to the Python
 # path on a 60 m model over 600 steps; the same checks here on a 12 m model (a 6 m span, a

@@ -477,7 +477,10 @@ def interface_pattern(K, C):  # noqa: ANN001, ANN201 - sparse in, arrays out
     columns, as scipy's CSR products over sorted indices run: the added zeros change no sum."""
     import scipy.sparse as sp
 
-    K, C = sp.csr_matrix(K), sp.csr_matrix(C)
+    # copies: scipy's abs() sums a matrix's duplicates in place, and these are the caller's
+    K, C = sp.csr_matrix(K, copy=True), sp.csr_matrix(C, copy=True)
+    K.sum_duplicates()
+    C.sum_duplicates()
     pat = (abs(K) + abs(C)).tocsr()
     rows = np.flatnonzero(np.diff(pat.indptr))
     pat = sp.csr_matrix(pat[rows])
@@ -488,8 +491,6 @@ def interface_pattern(K, C):  # noqa: ANN001, ANN201 - sparse in, arrays out
     where[rows] = np.arange(len(rows))
     KC = np.zeros((pat.nnz, 2))
     for c, X in enumerate((K, C)):
-        X = sp.csr_matrix(X)
-        X.sum_duplicates()
         xr = where[np.repeat(np.arange(X.shape[0]), np.diff(X.indptr))]
         KC[np.searchsorted(key, xr * ncol + X.indices), c] = X.data
     return (rows.astype(np.int64), pat.indptr.astype(np.uint64), pat.indices.astype(np.uint64),
