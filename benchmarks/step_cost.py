@@ -1,7 +1,11 @@
 """Cost of one step against its floor, for every kind of step (UTS, MTS fine, MTS coarse).
 
-For the embedded default case (or a case given as the first argument), measured in this run,
-interleaved, so that the ratios are robust to a noisy machine:
+For the embedded default case (or a case given as the first argument), measured in this run
+in rounds (``--rounds``, 5 by default), each round a step and then its floor, so that each
+ratio is of two figures taken seconds apart; the round of the median ratio is printed, with
+the spread of the ratio over the rounds (on this shared machine the speed drifts by tens of
+per cent within a minute: a step and a floor measured a minute apart gave ratios from 1.22
+to 1.93 for the same code):
 
 - UTS: the time per step of a whole run's stepping (``wall_time``: the run loop, recording
   included; the set-up and the initial state are not steps) against one solve with the same
@@ -22,7 +26,7 @@ contacts one solve. The target is 1.5 times the floor. The steps are timed as th
 them: UTS from whole runs (after one run that loads the compiled kernels), MTS's fine steps
 ``ratio`` at a time through ``Stepper.run_steps`` with an interface load.
 
-Usage: python benchmarks/step_cost.py [CASE] [--steps N] [--mts]
+Usage: python benchmarks/step_cost.py [CASE] [--steps N] [--mts] [--rounds R]
 
 ``--steps`` shortens the runs (default: the case's whole run). A short run weighs its one-time
 costs (the Green cache's first columns, the first blocks of geometry) on few steps: the
@@ -147,12 +151,28 @@ def floor_of(stepper, solve: float) -> tuple[float, float]:
     return (2 * solve + c if stepper.contact.nc else solve), c
 
 
+def _rounds(measure, rounds: int) -> list[dict[str, float]]:
+    """``rounds`` calls of ``measure`` (a dict of times, one of them a step and the floor it is
+    held to, measured one after the other): on a shared machine whose speed drifts by tens of
+    per cent over a minute, a ratio of two figures taken a minute apart measures the drift."""
+    return [measure() for _ in range(rounds)]
+
+
+def _median_round(out: list[dict[str, float]], key: str) -> tuple[dict[str, float], str]:
+    """The round whose ratio ``key`` is the median, and the spread of that ratio."""
+    r = sorted(out, key=lambda d: d[key])
+    spread = f"{r[0][key]:.2f}-{r[-1][key]:.2f} over {len(r)} rounds"
+    return r[len(r) // 2], spread
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("case", nargs="?", default=None)
     ap.add_argument("--steps", type=int, default=None,
                     help="steps a run (default: the case's whole run)")
     ap.add_argument("--mts", action="store_true", help="also the MTS fine and coarse steps")
+    ap.add_argument("--rounds", type=int, default=5,
+                    help="rounds of step-then-floor measurements (the median is printed)")
     args = ap.parse_args()
     case = ttbs.load_case(args.case)
     if args.steps is not None:
@@ -167,15 +187,20 @@ def main() -> None:
         h = UTSIntegrator(system, rec).run()
         return h.wall_time / h.counters["n_steps"]
     run_uts()  # loads the compiled kernels (a one-time cost of a process)
-    step = min(run_uts() for _ in range(3))
-    solve = solve_time(uts.factor, system.n, args.steps)
-    floor, ctime = floor_of(uts.stepper, solve)
+
+    def uts_round() -> dict[str, float]:
+        step = run_uts()
+        solve = solve_time(uts.factor, system.n, args.steps)
+        floor, ctime = floor_of(uts.stepper, solve)
+        return {"step": step, "solve": solve, "contact": ctime, "floor": floor,
+                "ratio": step / floor}
+    u, spread = _median_round(_rounds(uts_round, args.rounds), "ratio")
     print(f"case {case.name!r}: {system.n} DOFs, {uts.contact.nc} contacts, "
           f"{len(system.force_offset)} moving forces, factor {uts.stepper.factor_info()['kind']}"
-          f" (half bandwidth {uts.factor.bandwidth})")
-    print(f"UTS  one step : {step * 1e6:9.1f} us   one solve {solve * 1e6:8.1f} us   contact "
-          f"solve {ctime * 1e6:6.1f} us   floor {floor * 1e6:7.1f} us   step/floor "
-          f"{step / floor:5.2f}")
+          f" (half bandwidth {uts.factor.bandwidth}); the round of the median ratio")
+    print(f"UTS  one step : {u['step'] * 1e6:9.1f} us   one solve {u['solve'] * 1e6:8.1f} us   "
+          f"contact solve {u['contact'] * 1e6:6.1f} us   floor {u['floor'] * 1e6:7.1f} us   "
+          f"step/floor {u['ratio']:5.2f}   ({spread})")
     if not args.mts:
         return
     if case.solver.method != "mts":
@@ -189,26 +214,36 @@ def main() -> None:
         h = MTSIntegrator(msys, record_plan(msys).dofs).run()
         return h.wall_time / (h.counters["n_steps"] / m)  # a window
     run_mts()
-    window = min(run_mts() for _ in range(3))
-    fine = step_loop(mts.fine, args.steps, m)
     n_c = max(args.steps // m, 64)
-    coarse = step_loop(mts.coarse, n_c, 64)  # in a compiled call, as a window takes it
-    fs = solve_time(mts.fine.factor, mts.fine.n, args.steps)
-    cs = solve_time(mts.coarse.factor, mts.coarse.n, n_c)
-    ffl, fct = floor_of(mts.fine, fs)
-    cfl, _ = floor_of(mts.coarse, cs)
-    in_run = (window - coarse) / m  # a fine step's share of a whole window
+
+    def mts_round() -> dict[str, float]:
+        window = run_mts()
+        coarse = step_loop(mts.coarse, n_c, 64)  # in a compiled call, as a window takes it
+        fs = solve_time(mts.fine.factor, mts.fine.n, args.steps)
+        cs = solve_time(mts.coarse.factor, mts.coarse.n, n_c)
+        ffl, fct = floor_of(mts.fine, fs)
+        cfl, _ = floor_of(mts.coarse, cs)
+        fine = step_loop(mts.fine, args.steps, m)
+        in_run = (window - coarse) / m  # a fine step's share of a whole window
+        return {"window": window, "coarse": coarse, "fs": fs, "cs": cs, "ffl": ffl,
+                "fct": fct, "cfl": cfl, "fine": fine, "in_run": in_run,
+                "fine_ratio": in_run / ffl, "coarse_ratio": coarse / cfl}
+    out = _rounds(mts_round, args.rounds)
+    f, f_spread = _median_round(out, "fine_ratio")
+    c, c_spread = _median_round(out, "coarse_ratio")
     print(f"MTS {case.solver.partition}/{case.solver.coupling}, ratio {m}: F {mts.fine.n} DOFs "
           f"({mts.fine.factor_info()['kind']}), C {mts.coarse.n} DOFs "
           f"({mts.coarse.factor_info()['kind']}); window in one call: "
           f"{getattr(mts, 'compiled', False)}")
-    print(f"  fine step  : {in_run * 1e6:9.1f} us   one solve {fs * 1e6:8.1f} us   contact "
-          f"solve {fct * 1e6:6.1f} us   floor {ffl * 1e6:7.1f} us   step/floor "
-          f"{in_run / ffl:5.2f}   (the window less its coarse step, over {m})")
-    print(f"  coarse step: {coarse * 1e6:9.1f} us   one solve {cs * 1e6:8.1f} us   "
-          f"{'':28s}floor {cfl * 1e6:7.1f} us   step/floor {coarse / cfl:5.2f}")
-    print(f"  window     : {window * 1e6:9.1f} us   ({m} fine steps {m} at a call through "
-          f"Stepper.run_steps: {fine * 1e6:.1f} us each)")
+    print(f"  fine step  : {f['in_run'] * 1e6:9.1f} us   one solve {f['fs'] * 1e6:8.1f} us   "
+          f"contact solve {f['fct'] * 1e6:6.1f} us   floor {f['ffl'] * 1e6:7.1f} us   "
+          f"step/floor {f['fine_ratio']:5.2f}   ({f_spread}; the window less its coarse step, "
+          f"over {m})")
+    print(f"  coarse step: {c['coarse'] * 1e6:9.1f} us   one solve {c['cs'] * 1e6:8.1f} us   "
+          f"{'':28s}floor {c['cfl'] * 1e6:7.1f} us   step/floor {c['coarse_ratio']:5.2f}   "
+          f"({c_spread})")
+    print(f"  window     : {f['window'] * 1e6:9.1f} us   ({m} fine steps {m} at a call through "
+          f"Stepper.run_steps: {f['fine'] * 1e6:.1f} us each)")
 
 
 if __name__ == "__main__":
