@@ -607,11 +607,12 @@ def mts_windows(count, j0, m, fA, fc, fB, fclock, fC, uF, vF, aF, rows_f,
     P, P_c = np.zeros(Pf.shape[1]), np.zeros(0)
     c_u, c_v, c_a = np.empty(cidx.shape[0]), np.empty(cidx.shape[0]), np.empty(cidx.shape[0])
     w_u, w_v = np.empty(wcidx.shape[0]), np.empty(wcidx.shape[0])
-    q = np.empty(nC)
     # the interface load at the window's start and end, C's load over the last window and
-    # over this one: two buffers each, swapped a window
-    q_a, q_b = q_start.copy(), np.empty(nC)
-    l_a, load_c = load_star.copy(), np.empty((1, nC))
+    # over this one: two buffers each, swapped a window. All are zero but on the rows of C
+    # that the coupling reaches (crows), and only those are written
+    q = np.zeros(nC)
+    q_a, q_b = q_start.copy(), q_start.copy()
+    l_a, load_c = load_star.copy(), np.zeros((1, nC))
     for g in range(count):
         # a fine step of the window without a Green cache slot: stop before the window
         for k in range(m):
@@ -627,24 +628,21 @@ def mts_windows(count, j0, m, fA, fc, fB, fclock, fC, uF, vF, aF, rows_f,
             for k in range(m):
                 loads[k, r] = -((coef_k[k, 0] * ku + coef_k[k, 1] * kv + coef_k[k, 2] * ka)
                                 + (coef_c[k, 0] * cu + coef_c[k, 1] * cv + coef_c[k, 2] * ca))
-        if average:
-            for i in range(nC):
-                q[i] = 0.5 * q_a[i]
-        else:
-            q[:] = 0.0
+        if average:  # (without, F's steps do not touch q)
+            for i in range(crows.shape[0]):
+                q[crows[i]] = 0.5 * q_a[crows[i]]
         r0 = row0 + g * m
         _, _, fclock = steps_on(
             SF, P, ws_f, j0 + g * m, m, *fA, fc, loads, *fB, fclock, *fC,
             rec, Uf, Vf, Af, wrec, Wf, Pf, r0, Kcp, Kci, Kcx, Ccp, Cci, Ccx, q, n_acc)
-        q_b[:] = 0.0
         for i in range(crows.shape[0]):
             ku, cv = _pair_dots(Cp, Ci, CKC, SF, i)
-            q_b[crows[i]] = 0.0 - (ku + cv)
-        for i in range(nC):
+            r = crows[i]
+            q_b[r] = 0.0 - (ku + cv)
             if average:
-                load_c[0, i] = 2.0 * ((q[i] + 0.5 * q_b[i]) / m) - l_a[i]
+                load_c[0, r] = 2.0 * ((q[r] + 0.5 * q_b[r]) / m) - l_a[r]
             else:
-                load_c[0, i] = q_b[i]
+                load_c[0, r] = q_b[r]
         for c in range(cidx.shape[0]):
             d = cidx[c]
             c_u[c], c_v[c], c_a[c] = -SC[d, 0], SC[d, 1], SC[d, 2]
@@ -668,7 +666,8 @@ def mts_windows(count, j0, m, fA, fc, fB, fclock, fC, uF, vF, aF, rows_f,
                 Wout[row, wccols[c]] = (h0 * w_u[c] + h1 * w_v[c] + h2 * -SC[d, 0]
                                         + h3 * SC[d, 1])
         q_a, q_b = q_b, q_a
-        l_a[:] = load_c[0]
+        for i in range(crows.shape[0]):
+            l_a[crows[i]] = load_c[0, crows[i]]
     uF, vF, aF = _split(SF)
     uC, vC, aC = _split(SC)
     return uF, vF, aF, P, uC, vC, aC, q_a, l_a, fclock, count, 0
