@@ -263,35 +263,59 @@ def test_the_interface_pattern_is_k_and_c_on_the_rows_with_entries() -> None:
     with zeros where one has none; and the row sums of ``_pair_dots`` and ``_state_dots`` on
     it, the state read from the interleaved ``(-u, v, a)``, equal to scipy's products to the
     last bit. It would catch a row kept without entries or dropped with them, ``K`` and ``C``
-    swapped or misplaced, a lost duplicate, the sign of ``u`` or the ``a`` terms wrong."""
+    swapped or misplaced, a lost duplicate, the caller's matrix changed (scipy's ``abs`` sums
+    duplicates in place), the sign of ``u`` or the ``a`` terms wrong."""
     rng = np.random.default_rng(12)
     # K's row 0 unsorted, with column 2 twice (2 + 1); rows 1 and 3 empty
     K = sp.csr_matrix((np.array([2.0, -1.5, 1.0, 1.25, -2.0, 4.0, 0.5]),
                        np.array([2, 7, 2, 8, 0, 3, 6]), np.array([0, 3, 3, 5, 5, 6, 7])),
                       shape=(6, 9))
-    C = sp.csr_matrix((np.array([0.25, 3.0, -0.5, 0.75, 1.5]), np.array([7, 1, 4, 0, 5]),
-                       np.array([0, 2, 3, 4, 4, 4, 5])), shape=(6, 9))
-    K_data = K.data.copy()
+    # C's row 5 with column 5 twice (1 + 0.5); at (0, 7) |K| = |C| (a difference of the two
+    # patterns would lose it)
+    C = sp.csr_matrix((np.array([1.5, 3.0, -0.5, 0.75, 1.0, 0.5]), np.array([7, 1, 4, 0, 5, 5]),
+                       np.array([0, 2, 3, 4, 4, 4, 6])), shape=(6, 9))
+    K_data, C_data = K.data.copy(), C.data.copy()
     rows, Ip, Ii, KC = kernels.interface_pattern(K, C)
     assert rows.tolist() == [0, 1, 2, 4, 5]
     assert Ip.dtype == np.uint64 and Ii.dtype == np.uint64
     assert Ip.tolist() == [0, 3, 4, 6, 7, 9]
     assert Ii.tolist() == [1, 2, 7, 4, 0, 8, 3, 5, 6]
-    want = [[0.0, 3.0], [3.0, 0.0], [-1.5, 0.25], [0.0, -0.5], [-2.0, 0.75], [1.25, 0.0],
+    want = [[0.0, 3.0], [3.0, 0.0], [-1.5, 1.5], [0.0, -0.5], [-2.0, 0.75], [1.25, 0.0],
             [4.0, 0.0], [0.0, 1.5], [0.5, 0.0]]
     assert KC.tolist() == np.ravel(want).tolist()
-    assert np.array_equal(K.data, K_data) and not K.has_canonical_format  # K left as it was
+    for X, data in ((K, K_data), (C, C_data)):  # the caller's matrices left as they were
+        assert np.array_equal(X.data, data) and not X.has_canonical_format
     u, v, a = rng.normal(size=(3, 9))
     S = np.column_stack([-u, v, a])
-    Kc = K.copy()
-    Kc.sum_duplicates()  # scipy's products sum in the stored order: the summed, sorted K's
-    Ku, Kv, Ka, Cu, Cv, Ca = (X @ y for X in (Kc, C) for y in (u, v, a))
+    Kc, Cc = K.copy(), C.copy()
+    for X in (Kc, Cc):  # scipy's products sum in the stored order: the summed, sorted ones'
+        X.sum_duplicates()
+    Ku, Kv, Ka, Cu, Cv, Ca = (X @ y for X in (Kc, Cc) for y in (u, v, a))
     for i, r in enumerate(rows):
         assert kernels._pair_dots(Ip, Ii, KC, S, i) == (Ku[r], Cv[r])
         assert kernels._state_dots(Ip, Ii, KC, S, True, i) == (Ku[r], Kv[r], Ka[r], Cu[r],
                                                               Cv[r], Ca[r])
         assert kernels._state_dots(Ip, Ii, KC, S, False, i) == (Ku[r], Kv[r], 0.0, Cu[r],
                                                                Cv[r], 0.0)
+
+
+def test_misses_finds_a_stencil_dof_without_a_slot_in_the_instants_asked_only() -> None:
+    """``_misses`` over instants ``j0 .. j0 + count - 1`` of stencils ``(instants, n_c, w)``
+    with ``n_c = 5 != w = 2``: a DOF without a slot at the last contact's last column of
+    instant 3 is found from ``j0 = 2`` over 2 instants, not over ``2 .. 2`` nor from 4 on
+    (nor at all once it has a slot). It would catch the loops over the wrong axis or the
+    wrong instants, or the test of the slot inverted."""
+    D_all = np.arange(6 * 5 * 2, dtype=np.int64).reshape(6, 5, 2) % 7
+    slot_of = np.arange(7, dtype=np.int64)
+    D_all[3, 4, 1] = 7  # the only DOF without a slot
+    slot_of = np.r_[slot_of, -1]
+    assert kernels._misses(D_all, slot_of, 2, 2)
+    assert kernels._misses(D_all, slot_of, 3, 1)
+    assert not kernels._misses(D_all, slot_of, 2, 1)
+    assert not kernels._misses(D_all, slot_of, 4, 2)
+    assert not kernels._misses(D_all, slot_of, 0, 3)
+    slot_of[7] = 0
+    assert not kernels._misses(D_all, slot_of, 0, 6)
 
 
 @pytest.mark.parametrize("kind", FACTORS)

@@ -535,6 +535,19 @@ def _state_dots(Ip, Ii, KC, S, with_a, i):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _misses(D_all, slot_of, j0, count):  # pragma: no cover - compiled
+    """Whether a stencil DOF of the prepared instants ``j0 .. j0 + count - 1`` (``D_all``
+    ``(instants, n_c, w)``) has no Green cache slot (``slot_of`` negative): what
+    :func:`steps_on` would stop at, found before the steps start."""
+    for k in range(count):
+        for i in range(D_all.shape[1]):
+            for kk in range(D_all.shape[2]):
+                if slot_of[D_all[j0 + k, i, kk]] < 0:
+                    return True
+    return False
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _interleave(u, v, a):  # pragma: no cover - compiled
     """The interleaved state ``(-u, v, a)`` ``(n, 3)``."""
     S = np.empty((u.shape[0], 3))
@@ -614,14 +627,10 @@ def mts_windows(count, j0, m, fA, fc, fB, fclock, fC, uF, vF, aF, rows_f,
     q_a, q_b = q_start.copy(), q_start.copy()
     l_a, load_c = load_star.copy(), np.zeros((1, nC))
     for g in range(count):
-        # a fine step of the window without a Green cache slot: stop before the window
-        for k in range(m):
-            for i in range(D_all.shape[1]):
-                for kk in range(D_all.shape[2]):
-                    if slot_of[D_all[j0 + g * m + k, i, kk]] < 0:
-                        uF, vF, aF = _split(SF)
-                        uC, vC, aC = _split(SC)
-                        return uF, vF, aF, P, uC, vC, aC, q_a, l_a, fclock, g, 1
+        if _misses(D_all, slot_of, j0 + g * m, m):  # stop before the window
+            uF, vF, aF = _split(SF)
+            uC, vC, aC = _split(SC)
+            return uF, vF, aF, P, uC, vC, aC, q_a, l_a, fclock, g, 1
         for i in range(irows.shape[0]):
             r = irows[i]
             ku, kv, ka, cu, cv, ca = _state_dots(Ip, Ii, IKC, SC, const_acc, i)
