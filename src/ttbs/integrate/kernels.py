@@ -219,8 +219,8 @@ def _residual_into(res, Rp, Ri, X3, sym, S):  # pragma: no cover - compiled
 
     ``X3`` and ``S`` are read through flat views and every index is unsigned: a signed index
     costs numba a test for a negative value (counted from the end) at each read, and these
-    tests were a fifth of the pass (measured: 11.1 against 8.9 us on 2612 DOFs, the same
-    sums in the same order)."""
+    tests were a fifth of the pass (``benchmarks/step_passes.py``: 1.2 times faster on the
+    viaduct's 2612 and 1054 DOFs, the same sums in the same order)."""
     n = res.shape[0]
     X = X3.reshape(X3.size)
     T = S.reshape(S.size)
@@ -260,8 +260,8 @@ def _solve_onto_state(kind, perm, Lp, Li, Lx, dinv, cbT, b, y, S, c, a0, a1
     room) and the new state over the old in the interleaved ``S = (-u, v, a)``: ``u1 = u +
     du``, ``v1 = pv + a1 du``, ``a1_ = pa + a0 du`` (:func:`newmark_residual`'s predictors,
     ``c`` its coefficients), each DOF as its ``du`` leaves the factor's order: the solve's last
-    pass and the update in one (measured: 16.5 against 19.9 us on 2612 DOFs, the solve into
-    an array and then the update)."""
+    pass and the update in one (``benchmarks/step_passes.py``: 1.2 to 1.3 times faster than
+    the solve into an array and then the update)."""
     if kind == 0:
         ldl_substitute(perm, Lp, Li, Lx, dinv, b, y)
         for i in range(b.shape[0]):  # the ldl's x[i] = y[perm[i]]
@@ -595,8 +595,8 @@ def mts_windows(count, j0, m, fA, fc, fB, fclock, fC, uF, vF, aF, rows_f,
     coefficients of ``(u, v, a)`` at the fine steps; ``loads`` F's extra loads (zero but on
     the rows of ``iface_f``, overwritten there); ``KC, CC`` the CSR arrays of ``K_CF, C_CF``
     (:func:`fused_steps`'s sum of the interface load over the window). The interface's
-    products run over the rows with entries only, ``K`` and ``C`` in one pass (measured on
-    ``viaduct-10x32``: 2.8 us against 6.8 us a window for the predicted load, the same sums).
+    products run over the rows with entries only, ``K`` and ``C`` in one pass (the predicted
+    load 2.6 times faster on ``viaduct-10x32``, the same sums: ``benchmarks/step_passes.py``).
 
     Returns ``(uF, vF, aF, P, uC, vC, aC, q_start, load_star, fclock, done, status)``: F's and
     C's states after ``done`` windows, F's last contact forces, the interface load at the

@@ -1,0 +1,197 @@
+"""The passes of a step that round 18 rewrote, each against the form it replaced, side by side.
+
+On a case's MTS partition (default ``viaduct-10x32``: its 2612-DOF fine and 1054-DOF coarse
+subsystems), each pass is timed in a compiled loop, the old form and the new one alternated in
+rounds (``--rounds``, 5), and the median of the per-round ratios printed with their spread
+(the machine is shared and its speed drifts: only times taken seconds apart compare):
+
+- the residual (``kernels._residual_into``, unsigned indices on flat views) against the same
+  sums with signed indices on 2-D arrays (the form before, written out below);
+- a solve and Newmark's update in one pass (``kernels._solve_onto_state``) against the solve
+  into an array and then the update (the form before);
+- F's load predicted from C's motion over ``kernels.interface_pattern`` (``_state_dots``)
+  against the three pairs of CSR products a row of the form before.
+
+Each pair is also checked to give the same numbers (the residual and the predicted load to the
+last bit, the update to round-off). The figures are in ``docs/performance.md`` (round 18).
+
+Usage: python benchmarks/step_passes.py [CASE] [--rounds R]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+from numba import njit
+
+import ttbs
+from ttbs.fem import ldl
+from ttbs.integrate import kernels
+from ttbs.integrate.mts import MTSIntegrator
+from ttbs.model.system import build_system
+from ttbs.results import record_plan
+
+
+@njit(cache=False)
+def _residual_old(res, Rp, Ri, X3, S):
+    """The symmetric residual pass before round 18: signed indices, 2-D reads."""
+    for r in range(res.shape[0]):
+        s0, s1, s2 = S[r, 0], S[r, 1], S[r, 2]
+        q0 = Rp[r]
+        acc = res[r]
+        if q0 < Rp[r + 1]:
+            acc += X3[q0, 0] * s0 + X3[q0, 1] * s1 + X3[q0, 2] * s2
+        for q in range(q0 + 1, Rp[r + 1]):
+            j = Ri[q]
+            k0, k1, k2 = X3[q, 0], X3[q, 1], X3[q, 2]
+            acc += k0 * S[j, 0] + k1 * S[j, 1] + k2 * S[j, 2]
+            res[j] += k0 * s0 + k1 * s1 + k2 * s2
+        res[r] = acc
+
+
+@njit(cache=False)
+def _residual_loop(old, F, Rp, Ri, X3, sym, S, count):
+    res = np.empty(F.shape[0])
+    for _ in range(count):
+        res[:] = F
+        if old:
+            _residual_old(res, Rp, Ri, X3, S)
+        else:
+            kernels._residual_into(res, Rp, Ri, X3, sym, S)
+    return res
+
+
+@njit(cache=False)
+def _update_loop(old, kind, perm, Lp, Li, Lx, dinv, cbT, b, S, c, a0, a1, count):
+    n = b.shape[0]
+    work, du = np.empty(n), np.empty(n)
+    for _ in range(count):
+        if old:
+            ldl.factor_solve_into(kind, perm, Lp, Li, Lx, dinv, cbT, b, work, du)
+            for i in range(n):
+                x = du[i]
+                vi, ai = S[i, 1], S[i, 2]
+                S[i, 0] = S[i, 0] - x
+                S[i, 1] = (-c[2] * vi - c[3] * ai) + a1 * x
+                S[i, 2] = (-vi / c[0] - c[1] * ai) + a0 * x
+        else:
+            kernels._solve_onto_state(kind, perm, Lp, Li, Lx, dinv, cbT, b, work, S, c, a0, a1)
+    return S
+
+
+@njit(cache=False, inline="always")
+def _pair_rows(Kp, Ki, Kx, Cp, Ci, Cx, x, y, i):
+    """Row ``i`` of ``K x`` and of ``C y`` (CSR), the helper before round 18."""
+    kx = 0.0
+    for q in range(Kp[i], Kp[i + 1]):
+        kx += Kx[q] * x[Ki[q]]
+    cy = 0.0
+    for q in range(Cp[i], Cp[i + 1]):
+        cy += Cx[q] * y[Ci[q]]
+    return kx, cy
+
+
+@njit(cache=False)
+def _predicted_old(rows, Kp, Ki, Kx, Cp, Ci, Cx, u, v, a, coef_k, coef_c, loads, count):
+    """F's predicted load before round 18: three pairs of CSR products a row (int64 CSR)."""
+    for _ in range(count):
+        for i in range(rows.shape[0]):
+            ku, cu = _pair_rows(Kp, Ki, Kx, Cp, Ci, Cx, u, u, i)
+            kv, cv = _pair_rows(Kp, Ki, Kx, Cp, Ci, Cx, v, v, i)
+            ka, ca = _pair_rows(Kp, Ki, Kx, Cp, Ci, Cx, a, a, i)
+            for k in range(loads.shape[0]):
+                loads[k, rows[i]] = -((coef_k[k, 0] * ku + coef_k[k, 1] * kv + coef_k[k, 2] * ka)
+                                      + (coef_c[k, 0] * cu + coef_c[k, 1] * cv
+                                         + coef_c[k, 2] * ca))
+    return loads
+
+
+@njit(cache=False)
+def _predicted_new(rows, Ip, Ii, IKC, S, coef_k, coef_c, loads, count):
+    for _ in range(count):
+        for i in range(rows.shape[0]):
+            ku, kv, ka, cu, cv, ca = kernels._state_dots(Ip, Ii, IKC, S, True, i)
+            for k in range(loads.shape[0]):
+                loads[k, rows[i]] = -((coef_k[k, 0] * ku + coef_k[k, 1] * kv + coef_k[k, 2] * ka)
+                                      + (coef_c[k, 0] * cu + coef_c[k, 1] * cv
+                                         + coef_c[k, 2] * ca))
+    return loads
+
+
+def _time(f, args: tuple, count: int) -> float:
+    f(*args, 1)
+    t0 = time.perf_counter()
+    f(*args, count)
+    return (time.perf_counter() - t0) / count
+
+
+def _pair(name: str, old: tuple, new: tuple, count: int, rounds: int) -> None:
+    """``old`` and ``new`` (a compiled loop and its arguments but the count) alternated,
+    ``rounds`` times; the median ratio old/new and its spread."""
+    t_old, t_new = [], []
+    for _ in range(rounds):
+        t_old.append(_time(*old, count))
+        t_new.append(_time(*new, count))
+    ratios = sorted(o / n for o, n in zip(t_old, t_new, strict=True))
+    print(f"  {name:<34s} before {np.median(t_old) * 1e6:7.2f} us   now "
+          f"{np.median(t_new) * 1e6:7.2f} us   before/now {ratios[len(ratios) // 2]:5.2f} "
+          f"({ratios[0]:.2f}-{ratios[-1]:.2f} over {rounds} rounds)")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("case", nargs="?", default="viaduct-10x32")
+    ap.add_argument("--rounds", type=int, default=5)
+    args = ap.parse_args()
+    case = ttbs.load_case(args.case)
+    if case.solver.method != "mts":
+        case = case.with_updates({"solver.method": "mts", "solver.partition": "bridge",
+                                  "solver.coupling": "staggered", "solver.ratio": 2})
+    system = build_system(case)
+    mts = MTSIntegrator(system, record_plan(system).dofs)
+    rng = np.random.default_rng(0)
+    print(f"case {case.name!r}, MTS {case.solver.partition}: F {mts.fine.n} DOFs, "
+          f"C {mts.coarse.n} DOFs")
+    for label, st in (("F", mts.fine), ("C", mts.coarse)):
+        F, Rp, Ri, X3, sym = st._F, *st._R
+        S = rng.normal(size=(st.n, 3))
+        print(f"{label} ({st.n} DOFs, {Ri.shape[0]} residual entries, symmetric {sym}):")
+        if sym:
+            assert np.array_equal(_residual_loop(True, F, Rp, Ri, X3, sym, S, 1),
+                                  _residual_loop(False, F, Rp, Ri, X3, sym, S, 1))
+            _pair("the residual", (_residual_loop, (True, F, Rp, Ri, X3, sym, S)),
+                  (_residual_loop, (False, F, Rp, Ri, X3, sym, S)), 5000, args.rounds)
+        cmp = st.factor.compiled
+        if cmp is None:
+            continue
+        b = rng.normal(size=st.n)
+        sch = st.scheme
+        S1, S2 = S.copy(), S.copy()
+        _update_loop(True, *cmp, b, S1, st._c, sch.a0, sch.a1, 1)
+        _update_loop(False, *cmp, b, S2, st._c, sch.a0, sch.a1, 1)
+        assert np.allclose(S1, S2, rtol=1e-13, atol=0.0)
+        _pair("a solve and the update",
+              (_update_loop, (True, *cmp, b, S1, st._c, sch.a0, sch.a1)),
+              (_update_loop, (False, *cmp, b, S2, st._c, sch.a0, sch.a1)), 2000, args.rounds)
+    if getattr(mts, "compiled", False):
+        (rows, Ip, Ii, IKC), _, _, _, coef_k, coef_c, _ = mts._c_args
+        K, C = mts._K_FC_i, mts._C_FC_i
+        S = rng.normal(size=(mts.coarse.n, 3))
+        u, v, a = -S[:, 0].copy(), S[:, 1].copy(), S[:, 2].copy()
+        loads = np.zeros((mts.m, mts.fine.n))
+        i64 = np.int64
+        old = (rows, K.indptr.astype(i64), K.indices.astype(i64), K.data, C.indptr.astype(i64),
+               C.indices.astype(i64), C.data, u, v, a, coef_k, coef_c)
+        assert np.array_equal(_predicted_old(*old, loads.copy(), 1),
+                              _predicted_new(rows, Ip, Ii, IKC, S, coef_k, coef_c, loads.copy(),
+                                             1))
+        print(f"the interface ({len(rows)} of F's rows):")
+        _pair("F's predicted load", (_predicted_old, (*old, loads)),
+              (_predicted_new, (rows, Ip, Ii, IKC, S, coef_k, coef_c, loads)), 5000,
+              args.rounds)
+
+
+if __name__ == "__main__":
+    main()
