@@ -349,7 +349,8 @@ def test_the_solves_into_room_and_onto_the_state_are_the_solve_and_the_newmark_u
     ldl.factor_solve_into(*f.compiled, bb, work, bb)
     assert np.array_equal(bb, x)
     g, be, dt = 0.6, 0.3025, 1e-3
-    c = np.array([be * dt, 0.5 / be - 1.0, g / be - 1.0, dt * (0.5 * g / be - 1.0)])
+    c = np.array([be * dt, 0.5 / be - 1.0, g / be - 1.0, dt * (0.5 * g / be - 1.0),
+                  1.0 / (be * dt)])
     a0, a1 = 1.0 / (be * dt * dt), g / (be * dt)
     u, v, a = rng.normal(size=(3, n))
     S = np.column_stack([-u, v, a])

@@ -38,18 +38,21 @@ def ldl_solve_into(perm, Lp, Li, Lx, dinv, b, y, x):  # pragma: no cover - compi
 @njit(cache=True, nogil=True, inline="always")
 def ldl_substitute(perm, Lp, Li, Lx, dinv, b, y):  # pragma: no cover - compiled
     """The substitutions of :func:`ldl_solve`: ``y`` the solution in the factor's order
-    (``x[i] = y[perm[i]]``)."""
+    (``x[i] = y[perm[i]]``). The loops over ``L``'s entries take unsigned indices: a signed
+    one costs numba a test for a negative value (counted from the end) at each read, and
+    these made the substitutions 1.3 to 1.6 times slower (``viaduct-10x32``'s 2612 and 1054
+    DOFs, the same sums)."""
     n = b.shape[0]
     for i in range(n):
         y[perm[i]] = b[i]
-    for j in range(n):
+    for j in range(n):  # unsigned indices: no test for a negative index at each read
         yj = y[j]
-        for q in range(Lp[j], Lp[j + 1]):
-            y[Li[q]] -= Lx[q] * yj
+        for q in range(np.uint64(Lp[j]), np.uint64(Lp[j + 1])):
+            y[np.uint64(Li[q])] -= Lx[q] * yj
     for j in range(n - 1, -1, -1):
         s = y[j] * dinv[j]
-        for q in range(Lp[j], Lp[j + 1]):
-            s -= Lx[q] * y[Li[q]]
+        for q in range(np.uint64(Lp[j]), np.uint64(Lp[j + 1])):
+            s -= Lx[q] * y[np.uint64(Li[q])]
         y[j] = s
 
 

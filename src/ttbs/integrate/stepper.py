@@ -153,12 +153,16 @@ class Stepper:
         self.has_forces = len(sub.force_offset) > 0 and len(sub.lines) > 0
         self._times: NDArray[np.float64] = np.zeros(0)
         b, g, dt = scheme.beta, scheme.gamma, scheme.dt
-        # the coefficients of the incremental predictors (kernels.newmark_residual)
-        self._c = np.array([b * dt, 0.5 / b - 1.0, g / b - 1.0, dt * (0.5 * g / b - 1.0)])
+        # the coefficients of the incremental predictors (kernels.newmark_residual), and
+        # 1 / (b dt), by which the compiled update multiplies where the residual divides
+        self._c = np.array([b * dt, 0.5 / b - 1.0, g / b - 1.0, dt * (0.5 * g / b - 1.0),
+                            1.0 / (b * dt)])
         self._K = sp.csr_matrix(sub.K)
         self._M = sp.csr_matrix(sub.M)
         self._C = sp.csr_matrix(sub.C)
         self._R = kernels.residual_operator(self._K, self._M, self._C, self._c)
+        # the compiled step's residual summed in the forward substitution (the sparse factor)
+        self._O = kernels.fused_operator(self._R, self.factor.compiled)
         self._F = np.asarray(sub.F, dtype=float)
 
     def same_matrices(self, sub: Subsystem, rtol: float = 1e-12) -> bool:
@@ -242,7 +246,8 @@ class Stepper:
 
     def kernel_parts(self) -> tuple[tuple, tuple, tuple]:
         """The arguments of :func:`kernels.fused_steps` that are the stepper's, in three
-        groups around the state and the loads: ``(F, Rp, Ri, X3, sym)``, then from the moving
+        groups around the state and the loads: ``(F, Rp, Ri, X3, sym)`` with
+        :func:`kernels.fused_operator`'s arrays, then from the moving
         forces' stencils to the Green cache's stamps, then from the cached blocks to ``a1``
         (the cache's clock goes between the last two). Built again for every call: the Green
         cache's arrays grow, and ``prepare`` replaces the geometry."""
@@ -254,7 +259,7 @@ class Stepper:
             geo = (_EMPTY3I, _EMPTY3, _EMPTY3, _EMPTY2, _EMPTY2)
         cache = ct.cache
         assert self.factor.compiled is not None
-        return ((self._F, *self._R),
+        return ((self._F, *self._R, *self._O),
                 (self._fd, self._fw, *self.factor.compiled, *geo, ct.D, ct.Hw, ct.Pw,
                  float(self.sys.speed), ct.c_over, ct.k_over, ct.inv_kappa, ct.has_damper,
                  cache.G, cache.slot_of, cache.stamp),
