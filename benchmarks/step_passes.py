@@ -1,4 +1,5 @@
-"""The passes of a step that round 18 rewrote, each against the form it replaced, side by side.
+"""The passes of a step that rounds 18 and 19 rewrote, each against the form it replaced, side by
+side.
 
 On a case's MTS partition (default ``viaduct-10x32``: its 2612-DOF fine and 1054-DOF coarse
 subsystems), each pass is timed in a compiled loop, the old form and the new one alternated in
@@ -12,8 +13,18 @@ rounds (``--rounds``, 5), and the median of the per-round ratios printed with th
 - F's load predicted from C's motion over ``kernels.interface_pattern`` (``_state_dots``)
   against the three pairs of CSR products a row of the form before.
 
-Each pair is also checked to give the same numbers (the residual and the predicted load to the
-last bit, the update to round-off). The figures are in ``docs/performance.md`` (round 18).
+Round 19 (where the factor is the sparse ``L D L^T``):
+
+- the substitutions (``ldl.ldl_substitute``) with unsigned indices against the signed ones of
+  the form before (written out below);
+- a step without contacts: the residual, the substitutions and the update as round 18 left
+  them (signed indices; the update a pass of its own out of the factor's order, dividing by
+  ``b dt``) against round 19's (the forward pass by position, then the back pass writing each
+  DOF's new state as it goes, multiplying by ``1 / (b dt)``: ``kernels._back_onto_state``).
+
+Each pair is also checked to give the same numbers (the residual, the predicted load and the
+substitutions to the last bit, the update and the steps to round-off). The figures are
+in ``docs/performance.md`` (rounds 18 and 19).
 
 Usage: python benchmarks/step_passes.py [CASE] [--rounds R]
 """
@@ -120,6 +131,62 @@ def _predicted_new(rows, Ip, Ii, IKC, S, coef_k, coef_c, loads, count):
     return loads
 
 
+@njit(cache=False)
+def _substitute_old(perm, Lp, Li, Lx, dinv, b, y):
+    """``ldl.ldl_substitute`` before round 19: signed indices."""
+    n = b.shape[0]
+    for i in range(n):
+        y[perm[i]] = b[i]
+    for j in range(n):
+        yj = y[j]
+        for q in range(Lp[j], Lp[j + 1]):
+            y[Li[q]] -= Lx[q] * yj
+    for j in range(n - 1, -1, -1):
+        s = y[j] * dinv[j]
+        for q in range(Lp[j], Lp[j + 1]):
+            s -= Lx[q] * y[Li[q]]
+        y[j] = s
+
+
+@njit(cache=False)
+def _substitute_loop(old, perm, Lp, Li, Lx, dinv, b, count):
+    y = np.empty(b.shape[0])
+    for _ in range(count):
+        if old:
+            _substitute_old(perm, Lp, Li, Lx, dinv, b, y)
+        else:
+            ldl.ldl_substitute(perm, Lp, Li, Lx, dinv, b, y)
+    return y
+
+
+@njit(cache=False)
+def _step_loop(old, F, Rp, Ri, X3, sym, iperm, cmp, S, c, a0, a1, count):
+    """A step without contacts with the sparse factor: round 18's passes (``old``: the
+    substitutions with signed indices, then the update out of the factor's order, dividing by
+    ``b dt``) or round 19's (the forward pass by position, the back pass writing the state)."""
+    kind, perm, Lp, Li, Lx, dinv, cbT = cmp
+    n = F.shape[0]
+    res, work = np.empty(n), np.empty(n)
+    for _ in range(count):
+        for i in range(n):
+            res[i] = F[i]
+        kernels._residual_into(res, Rp, Ri, X3, sym, S)
+        if old:
+            _substitute_old(perm, Lp, Li, Lx, dinv, res, work)
+            for i in range(n):
+                x = work[perm[i]]
+                vi, ai = S[i, 1], S[i, 2]
+                S[i, 0] = S[i, 0] - x
+                S[i, 1] = (-c[2] * vi - c[3] * ai) + a1 * x
+                S[i, 2] = (-vi / c[0] - c[1] * ai) + a0 * x
+        else:
+            for i in range(n):
+                work[perm[i]] = res[i]
+            ldl.ldl_forward(Lp, Li, Lx, work)
+            kernels._back_onto_state(Lp, Li, Lx, dinv, iperm, work, S, c, a0, a1)
+    return S
+
+
 def _time(f, args: tuple, count: int) -> float:
     f(*args, 1)
     t0 = time.perf_counter()
@@ -175,6 +242,22 @@ def main() -> None:
         _pair("a solve and the update",
               (_update_loop, (True, *cmp, b, S1, st._c, sch.a0, sch.a1)),
               (_update_loop, (False, *cmp, b, S2, st._c, sch.a0, sch.a1)), 2000, args.rounds)
+        if cmp[0] != 0:
+            continue
+        print(f"  round 19 ({cmp[3].shape[0]} entries of L):")
+        sub = (cmp[1], cmp[2], cmp[3], cmp[4], cmp[5], b)
+        assert np.array_equal(_substitute_loop(True, *sub, 1), _substitute_loop(False, *sub, 1))
+        _pair("the substitutions", (_substitute_loop, (True, *sub)),
+              (_substitute_loop, (False, *sub)), 2000, args.rounds)
+        S0 = 1e-6 * rng.normal(size=(st.n, 3))
+        S1, S2 = S0.copy(), S0.copy()
+        step = (F, Rp, Ri, X3, sym, st._iperm, cmp)
+        _step_loop(True, *step, S1, st._c, sch.a0, sch.a1, 1)
+        _step_loop(False, *step, S2, st._c, sch.a0, sch.a1, 1)
+        assert np.allclose(S1, S2, rtol=0.0, atol=1e-12 * np.abs(S1).max())
+        _pair("a step without contacts", (_step_loop, (True, *step, S0.copy(), st._c, sch.a0,
+                                                        sch.a1)),
+              (_step_loop, (False, *step, S0.copy(), st._c, sch.a0, sch.a1)), 2000, args.rounds)
     if getattr(mts, "compiled", False):
         (rows, Ip, Ii, IKC), _, _, _, coef_k, coef_c, _ = mts._c_args
         K, C = mts._K_FC_i, mts._C_FC_i

@@ -362,6 +362,97 @@ def test_the_solves_into_room_and_onto_the_state_are_the_solve_and_the_newmark_u
     assert _close(S[:, 2], pa + a0 * x)
 
 
+def _sparse_case(n: int, seed: int) -> tuple:
+    """Symmetric positive definite ``K, M, C`` of ``n`` DOFs (diagonally dominant) and the
+    sparse factor of ``S0 = K + a0 M + a1 C`` in a random order (its ``L`` with fill)."""
+    rng = np.random.default_rng(seed)
+    mats = []
+    for i, scale in enumerate((1.0, 0.05, 0.3)):
+        X = sp.random(n, n, density=0.15, random_state=seed + i)
+        X = scale * (X + X.T)
+        mats.append(sp.csr_matrix(X + sp.diags(np.abs(X).sum(axis=1).A1
+                                               + rng.uniform(1, 2, n))))
+    K, M, C = mats
+    b_, g_, dt = 0.3025, 0.6, 1e-3
+    c = np.array([b_ * dt, 0.5 / b_ - 1.0, g_ / b_ - 1.0, dt * (0.5 * g_ / b_ - 1.0),
+                  1.0 / (b_ * dt)])
+    a0, a1 = 1.0 / (b_ * dt * dt), g_ / (b_ * dt)
+    S0 = sp.csr_matrix(K + a0 * M + a1 * C)
+    order = rng.permutation(n)
+    f = SPDFactor(S0, order=order, backend="superlu")
+    R = kernels.residual_operator(K, M, C, c)
+    return K, M, C, c, a0, a1, S0, f, R
+
+
+def _dense_L(f: SPDFactor) -> np.ndarray:
+    """The unit lower factor ``L`` (by position) of :func:`_sparse_case`'s factor, dense."""
+    _, perm, Lp, Li, Lx = f.compiled[:5]
+    n = perm.shape[0]
+    L = np.eye(n)
+    for j in range(n):
+        L[Li[Lp[j]:Lp[j + 1]], j] = Lx[Lp[j]:Lp[j + 1]]
+    return L
+
+
+def test_the_passes_by_position_are_the_solve_and_write_the_newmark_update() -> None:
+    """The sparse factor's passes as the compiled step takes them: the right-hand side put by
+    position (``iperm``, the DOF at each), ``ldl_forward`` and ``_back_onto_state``, on 30 DOFs
+    in a random factor order whose ``L`` has fill: ``S0 du = r`` checked with ``S0`` itself
+    (not the factor), and the state is Newmark's update written out here (``u1 = u + du``,
+    ``v1 = pv + a1 du``, ``a1_ = pa + a0 du``; ``c[4] = 1 / c[0]``). It would catch a DOF
+    given another's increment (a position taken for a DOF), a pass that skips the first or last
+    position, a coefficient on the wrong term."""
+    from ttbs.fem import ldl
+
+    n = 30
+    K, M, C, c, a0, a1, S0, f, R = _sparse_case(n, 21)
+    _, perm, Lp, Li, Lx, dinv = f.compiled[:6]
+    assert Lx.shape[0] > (R[1].shape[0] - n)  # the factor has fill here
+    iperm = np.argsort(perm)
+    rng = np.random.default_rng(5)
+    u, v, a = rng.normal(size=(3, n))
+    r = rng.normal(size=n)
+    S = np.column_stack([-u, v, a])
+    z = r[iperm].copy()
+    ldl.ldl_forward(Lp, Li, Lx, z)
+    kernels._back_onto_state(Lp, Li, Lx, dinv, iperm, z, S, c, a0, a1)
+    du = z[perm]
+    assert np.abs(S0 @ du - r).max() <= 1e-12 * np.abs(r).max()
+    pv = -c[2] * v - c[3] * a
+    pa = -v / c[0] - c[1] * a
+    assert _close(-S[:, 0], u + du)
+    assert _close(S[:, 1], pv + a1 * du)
+    assert _close(S[:, 2], pa + a0 * du)
+
+
+def test_the_partial_passes_are_the_full_ones_from_the_first_position_on() -> None:
+    """``ldl_back`` stopped at position ``lo`` (the back substitution's values at ``p >= lo``,
+    nothing written below) and ``_forward_from`` (``z + L^-1 e`` for ``e`` zero below ``lo``),
+    against dense triangular solves with the factor's ``L`` and ``D``. It would catch a pass
+    that starts or stops one position off, or writes where it must not."""
+    from ttbs.fem import ldl
+
+    n = 30
+    K, M, C, c, a0, a1, S0, f, R = _sparse_case(n, 22)
+    _, perm, Lp, Li, Lx, dinv = f.compiled[:6]
+    L = _dense_L(f)
+    rng = np.random.default_rng(6)
+    lo = 11
+    z = rng.normal(size=n)
+    y = np.full(n, np.nan)
+    ldl.ldl_back(Lp, Li, Lx, dinv, z, y, lo)
+    full = np.linalg.solve(L.T, dinv * z)
+    assert _close(y[lo:], full[lo:]) and np.all(np.isnan(y[:lo]))
+    e = np.zeros(n)
+    e[lo:] = rng.normal(size=n - lo)
+    e[lo] = 1.0  # the first position is not zero
+    z0 = rng.normal(size=n)
+    z = z0.copy()
+    kernels._forward_from(Lp, Li, Lx, e.copy(), z, lo)
+    assert _close(z, z0 + np.linalg.solve(L, e))
+    assert np.array_equal(z[:lo], z0[:lo])
+
+
 # -- the step kernels on a small model ---------------------------------------------------------
 # tests/core/test_fused_step.py holds the step kernels (fused_steps, mts_windows) to the Python
 # path on a 60 m model over 600 steps; the same checks here on a 12 m model (a 6 m span, a

@@ -42,15 +42,27 @@ def ldl_substitute(perm, Lp, Li, Lx, dinv, b, y):  # pragma: no cover - compiled
     one costs numba a test for a negative value (counted from the end) at each read, and
     these made the substitutions 1.3 to 1.6 times slower (``viaduct-10x32``'s 2612 and 1054
     DOFs, the same sums)."""
-    n = b.shape[0]
-    for i in range(n):
+    for i in range(b.shape[0]):
         y[perm[i]] = b[i]
-    for j in range(n):  # unsigned indices: no test for a negative index at each read
+    ldl_forward(Lp, Li, Lx, y)
+    ldl_back(Lp, Li, Lx, dinv, y, y, 0)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def ldl_forward(Lp, Li, Lx, y):  # pragma: no cover - compiled
+    """``y <- L^-1 y`` in place (``y`` by position in the factor's order)."""
+    for j in range(y.shape[0]):  # unsigned indices: no test for a negative index at each read
         yj = y[j]
         for q in range(np.uint64(Lp[j]), np.uint64(Lp[j + 1])):
             y[np.uint64(Li[q])] -= Lx[q] * yj
-    for j in range(n - 1, -1, -1):
-        s = y[j] * dinv[j]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def ldl_back(Lp, Li, Lx, dinv, z, y, lo):  # pragma: no cover - compiled
+    """``y = L^-T D^-1 z`` at the positions ``p >= lo`` (the back substitution stopped at
+    ``lo``: ``y`` below it is not written); ``y`` may be ``z``."""
+    for j in range(z.shape[0] - 1, lo - 1, -1):
+        s = z[j] * dinv[j]
         for q in range(np.uint64(Lp[j]), np.uint64(Lp[j + 1])):
             s -= Lx[q] * y[np.uint64(Li[q])]
         y[j] = s

@@ -15,7 +15,14 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ttbs.fem.ldl import band_substitute, factor_solve, factor_solve_into, ldl_substitute
+from ttbs.fem.ldl import (
+    band_substitute,
+    factor_solve,
+    factor_solve_into,
+    ldl_back,
+    ldl_forward,
+    ldl_substitute,
+)
 
 
 @njit(cache=True, nogil=True)
@@ -202,72 +209,6 @@ def residual_operator(K, M, C, c):  # noqa: ANN001, ANN201 - sparse in, arrays o
     return pat.indptr.astype(np.int64), pat.indices.astype(idx), X3, bool(sym)
 
 
-def fused_operator(R, compiled):  # noqa: ANN001, ANN201 - arrays in, arrays out
-    """The residual of :func:`newmark_residual` and the forward substitution of the sparse
-    ``L D L^T`` factor in one pass (:func:`_residual_forward`): their arrays in the factor's
-    order, or ``(False, ...)`` (empty) where they cannot be fused (the banded factor, or
-    matrices not symmetric). ``R``: :func:`residual_operator`'s arrays; ``compiled``: the
-    factor's (``SPDFactor.compiled``).
-
-    In the factor's order (``p = perm[i]`` for DOF ``i``) the union pattern's upper triangle
-    (row ``p``, columns ``k > p``) lies in the pattern of ``L``'s column ``p`` (the factor of
-    ``P S0 P^T``, whose pattern ``S0``'s contains). Column ``p`` lists its entries of the
-    union first, each with ``(K, V, A, L)`` (``L`` 0 should the factor not hold the entry),
-    then ``L``'s entries outside it (its fill), ``(0, 0, 0, L)``. Returns ``(True, Op, Om,
-    Oi, Os, OV, Od, iperm)``: column ``p``'s union entries ``Op[p] .. Om[p]``, its fill
-    entries ``Om[p] .. Op[p + 1]``, their rows ``Oi`` (factor order) and DOFs ``Os``
-    (``iperm[Oi]``), ``OV`` their four values (``(nnz, 4)``), ``Od`` the diagonal's
-    ``(K, V, A)`` (``(n, 3)``, by position), ``iperm`` the DOF at each position."""
-    Rp, Ri, X3, sym = R
-    e = np.zeros(0, dtype=np.int64)
-    if compiled is None or compiled[0] != 0 or not sym:
-        return (False, e, e, e, e, np.zeros((0, 4)), np.zeros((0, 3)), e)
-    perm, Lp, Li, Lx = (np.asarray(x) for x in compiled[1:5])
-    n = perm.shape[0]
-    perm = perm.astype(np.int64)
-    iperm = np.empty(n, dtype=np.int64)
-    iperm[perm] = np.arange(n)
-    rows = np.repeat(np.arange(n), np.diff(Rp))
-    cols = np.asarray(Ri, dtype=np.int64)
-    pr, pc = perm[rows], perm[cols]
-    Od = np.zeros((n, 3))
-    d = pr == pc
-    Od[pr[d]] = X3[d]
-    # each stored (upper) entry of the original order, as its entry above the diagonal in the
-    # factor's order: column min(pr, pc), row max(pr, pc) of L's lower pattern
-    lo, hi = np.minimum(pr[~d], pc[~d]), np.maximum(pr[~d], pc[~d])
-    key_x = lo * n + hi
-    order = np.argsort(key_x, kind="stable")
-    key_x, Xu = key_x[order], X3[~d][order]
-    Lcol = np.repeat(np.arange(n), np.diff(Lp))
-    key_l = Lcol * n + np.asarray(Li, dtype=np.int64)
-    in_x = np.isin(key_l, key_x)
-    # the union entries (sorted by column, then row) with L's value where L holds them
-    Lv = np.zeros(key_x.size)
-    where = np.searchsorted(key_l, key_x)
-    hit = where < key_l.size
-    hit[hit] = key_l[where[hit]] == key_x[hit]
-    Lv[hit] = np.asarray(Lx)[where[hit]]
-    OV = np.ascontiguousarray(np.column_stack([Xu, Lv]))
-    fill = ~in_x
-    ux, fx = key_x // n, key_l[fill] // n  # columns
-    nu = np.bincount(ux, minlength=n)
-    nf = np.bincount(fx, minlength=n)
-    Op = np.zeros(n + 1, dtype=np.int64)
-    Op[1:] = np.cumsum(nu + nf)
-    Om = Op[:-1] + nu
-    Oi = np.empty(Op[-1], dtype=np.int64)
-    OVall = np.zeros((Op[-1], 4))
-    # positions: union entries of column p at Op[p] .., fill at Om[p] ..
-    ustart = Op[:-1][ux] + (np.arange(ux.size) - np.concatenate([[0], np.cumsum(nu)])[ux])
-    Oi[ustart] = key_x % n
-    fstart = Om[fx] + (np.arange(fx.size) - np.concatenate([[0], np.cumsum(nf)])[fx])
-    Oi[fstart] = key_l[fill] % n
-    OVall[ustart] = OV
-    OVall[fstart, 3] = np.asarray(Lx)[fill]
-    return (True, Op, Om, Oi, iperm[Oi], OVall, Od, iperm)
-
-
 @njit(cache=True, nogil=True)
 def add_pair_products(q, sign, Kp, Ki, Kx, Cp, Ci, Cx, u, v):  # pragma: no cover - compiled
     """``q + sign (K u + C v)`` with ``K``, ``C`` in CSR arrays (same rows): the load of the
@@ -351,42 +292,6 @@ def _new_state(S, i, x, c, a0, a1):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _residual_forward(z, Op, Om, Oi, Os, OV, Od, iperm, S):  # pragma: no cover - compiled
-    """``z <- L^-1 (z + r)``: :func:`_residual_into`'s residual ``r`` (of the state ``S``) added
-    to the right-hand side's start ``z`` and the forward substitution of the sparse factor, in
-    one pass in the factor's order over :func:`fused_operator`'s arrays (``z`` by position).
-
-    At position ``p`` every earlier column has scattered into ``z[p]`` both its share of the
-    residual (the mirror of its union entries) and its ``-L`` share, so ``z[p]`` is final once
-    the row's own union entries above the diagonal are summed; column ``p`` then scatters both
-    shares at once, one read-modify-write an entry where the residual and the substitution
-    each had their own (``docs/performance.md``, round 19)."""
-    n = z.shape[0]
-    V = OV.reshape(OV.size)
-    T = S.reshape(S.size)
-    Dg = Od.reshape(Od.size)
-    one, two, three, four = np.uint64(1), np.uint64(2), np.uint64(3), np.uint64(4)
-    for p in range(n):
-        p3 = three * np.uint64(p)
-        i3 = three * np.uint64(iperm[p])
-        s0, s1, s2 = T[i3], T[i3 + one], T[i3 + two]
-        loc = Dg[p3] * s0 + Dg[p3 + one] * s1 + Dg[p3 + two] * s2
-        q0, qm, q1 = np.uint64(Op[p]), np.uint64(Om[p]), np.uint64(Op[p + 1])
-        for q in range(q0, qm):
-            j3 = three * np.uint64(Os[q])
-            q4 = four * q
-            loc += V[q4] * T[j3] + V[q4 + one] * T[j3 + one] + V[q4 + two] * T[j3 + two]
-        acc = z[p] + loc
-        z[p] = acc
-        for q in range(q0, qm):
-            q4 = four * q
-            k = np.uint64(Oi[q])
-            z[k] += (V[q4] * s0 + V[q4 + one] * s1 + V[q4 + two] * s2) - V[q4 + three] * acc
-        for q in range(qm, q1):
-            z[np.uint64(Oi[q])] -= V[four * q + three] * acc
-
-
-@njit(cache=True, nogil=True, inline="always")
 def _forward_from(Lp, Li, Lx, e, z, lo):  # pragma: no cover - compiled
     """``z <- z + L^-1 e`` for an ``e`` (by position) zero before position ``lo``: the forward
     substitution from ``lo`` on (``e`` overwritten)."""
@@ -395,17 +300,6 @@ def _forward_from(Lp, Li, Lx, e, z, lo):  # pragma: no cover - compiled
         z[p] += ep
         for q in range(np.uint64(Lp[p]), np.uint64(Lp[p + 1])):
             e[np.uint64(Li[q])] -= Lx[q] * ep
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _back_into(Lp, Li, Lx, dinv, z, y, lo):  # pragma: no cover - compiled
-    """``y[p]`` for the positions ``p >= lo`` of ``y = L^-T D^-1 z`` (the back substitution
-    stopped at ``lo``: the positions below are not written)."""
-    for p in range(z.shape[0] - 1, lo - 1, -1):
-        s = z[p] * dinv[p]
-        for q in range(np.uint64(Lp[p]), np.uint64(Lp[p + 1])):
-            s -= Lx[q] * y[np.uint64(Li[q])]
-        y[p] = s
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -421,8 +315,7 @@ def _back_onto_state(Lp, Li, Lx, dinv, iperm, z, S, c, a0, a1):  # pragma: no co
 
 
 @njit(cache=True, nogil=True)
-def fused_steps(j0, count, F, Rp, Ri, X3, sym, fuse, Op, Om, Oi, Os, OV, Od, iperm,
-                u, v, a, c, loads, fdofs, fw,
+def fused_steps(j0, count, F, Rp, Ri, X3, sym, iperm, u, v, a, c, loads, fdofs, fw,
                 kind, perm, Lp, Li, Lx, dinv, cbT,
                 D_all, N_all, dN_all, r_all, dr_all, D, Hw, Pw, speed, c_over, k_over,
                 inv_kappa, has_damper, G, slot_of, stamp, clock, Gs, D_last, A_vehicle, a0, a1,
@@ -446,7 +339,15 @@ def fused_steps(j0, count, F, Rp, Ri, X3, sym, fuse, Op, Om, Oi, Os, OV, Od, ipe
 
     A step is four passes over the DOFs besides its two solves: the right-hand side's start
     (``F`` and the extra load), the residual (:func:`_residual_into`), the contact forces taken
-    off in place, and the new state written over the old. The state lives in one interleaved
+    off in place, and the new state written over the old. With the sparse factor (``kind``
+    0) the solves' passes are taken one by one, by position in the factor's order (``iperm``:
+    the DOF at each): the forward pass of the right-hand side once (``z``); the back pass of
+    the first solve only down to the first position of a stencil DOF (the contact needs that
+    solve at the stencils alone); the contact forces' share ``L^-1 (-P H^T p)`` added to ``z``
+    by a forward pass from that same position (below it, it is zero); the last back pass
+    writing the new state (:func:`_back_onto_state`). The second solve's forward pass and the
+    first one's back pass cost then from 0 (a train at the end of the factor's order) to all
+    of a pass (``docs/performance.md``, round 19). The state lives in one interleaved
     array ``S = (-u, v, a)`` a DOF for the whole call (the residual reads each DOF's three
     values from one cache line; the predictors ``pv, pa`` are formed where they are used),
     unpacked into ``u, v, a`` at the end (:func:`steps_on`, which :func:`mts_windows` calls on
@@ -460,8 +361,8 @@ def fused_steps(j0, count, F, Rp, Ri, X3, sym, fuse, Op, Om, Oi, Os, OV, Od, ipe
     S = _interleave(u, v, a)
     P = np.zeros(D.shape[0])
     done, status, clock = steps_on(
-        S, P, np.empty((3, u.shape[0])), j0, count, F, Rp, Ri, X3, sym, fuse, Op, Om, Oi, Os,
-        OV, Od, iperm, c, loads, fdofs, fw,
+        S, P, np.empty((3, u.shape[0])), j0, count, F, Rp, Ri, X3, sym, iperm, c, loads,
+        fdofs, fw,
         kind, perm, Lp, Li, Lx, dinv, cbT, D_all, N_all, dN_all, r_all, dr_all, D, Hw, Pw,
         speed, c_over, k_over, inv_kappa, has_damper, G, slot_of, stamp, clock, Gs, D_last,
         A_vehicle, a0, a1, rec, U, V, Aout, wrec, Wout, Pout, row0, Kp, Ki, Kxc, Cp, Ci, Cxc, q,
@@ -471,8 +372,7 @@ def fused_steps(j0, count, F, Rp, Ri, X3, sym, fuse, Op, Om, Oi, Os, OV, Od, ipe
 
 
 @njit(cache=True, nogil=True)
-def steps_on(S, P, ws, j0, count, F, Rp, Ri, X3, sym, fuse, Op, Om, Oi, Os, OV, Od, iperm,
-             c, loads, fdofs, fw,
+def steps_on(S, P, ws, j0, count, F, Rp, Ri, X3, sym, iperm, c, loads, fdofs, fw,
              kind, perm, Lp, Li, Lx, dinv, cbT,
              D_all, N_all, dN_all, r_all, dr_all, D, Hw, Pw, speed, c_over, k_over,
              inv_kappa, has_damper, G, slot_of, stamp, clock, Gs, D_last, A_vehicle, a0, a1,
@@ -494,6 +394,7 @@ def steps_on(S, P, ws, j0, count, F, Rp, Ri, X3, sym, fuse, Op, Om, Oi, Os, OV, 
     rho = np.empty(nc)
     rhs = np.empty(nc)
     c2, c3 = c[2], c[3]
+    sparse = kind == 0  # the solves' passes one by one, the contact's two stopped early
     done = 0
     status = 0
     for k in range(count):
@@ -515,35 +416,25 @@ def steps_on(S, P, ws, j0, count, F, Rp, Ri, X3, sym, fuse, Op, Om, Oi, Os, OV, 
             if miss:
                 status = 1
                 break
-        # the right-hand side: F, the extra load, the moving forces, then the residual (with
-        # fuse, by position in the factor's order, the residual summed in its forward pass)
-        if fuse:
-            if has_loads:
-                for i in range(n):
-                    res[i] = F[iperm[i]] + loads[k, iperm[i]]
-            else:
-                for i in range(n):
-                    res[i] = F[iperm[i]]
-            for i in range(nf):
-                d = fdofs[j, i]
-                if d < n:
-                    res[perm[d]] += fw[j, i]
-            _residual_forward(res, Op, Om, Oi, Os, OV, Od, iperm, S)
+        # the right-hand side: F, the extra load, the moving forces, then the residual
+        if has_loads:
+            for i in range(n):
+                res[i] = F[i] + loads[k, i]
         else:
-            if has_loads:
-                for i in range(n):
-                    res[i] = F[i] + loads[k, i]
-            else:
-                for i in range(n):
-                    res[i] = F[i]
-            for i in range(nf):
-                d = fdofs[j, i]
-                if d < n:
-                    res[d] += fw[j, i]
-            _residual_into(res, Rp, Ri, X3, sym, S)
+            for i in range(n):
+                res[i] = F[i]
+        for i in range(nf):
+            d = fdofs[j, i]
+            if d < n:
+                res[d] += fw[j, i]
+        _residual_into(res, Rp, Ri, X3, sym, S)
+        if sparse:  # z (work): the forward substitution's result, by position
+            for i in range(n):
+                work[perm[i]] = res[i]
+            ldl_forward(Lp, Li, Lx, work)
         if nc == 0:
-            if fuse:
-                _back_onto_state(Lp, Li, Lx, dinv, iperm, res, S, c, a0, a1)
+            if sparse:
+                _back_onto_state(Lp, Li, Lx, dinv, iperm, work, S, c, a0, a1)
             else:
                 _solve_onto_state(kind, perm, Lp, Li, Lx, dinv, cbT, res, work, S, c, a0, a1)
         else:
@@ -566,14 +457,14 @@ def steps_on(S, P, ws, j0, count, F, Rp, Ri, X3, sym, fuse, Op, Om, Oi, Os, OV, 
                     for kk in range(w + 1):
                         W[i, kk] = Hw[i, kk]
             A = capacitance(G, slots, changed, Gs, W, Hw, A_vehicle, inv_kappa)
-            if fuse:  # y by position, from the last position down to the stencils' first
+            if sparse:  # y by position, from the last position down to the stencils' first
                 lo = n
                 for i in range(nc):
                     for kk in range(w + 1):
                         d = D[i, kk]
                         if d < n and perm[d] < lo:
                             lo = perm[d]
-                _back_into(Lp, Li, Lx, dinv, res, y, lo)
+                ldl_back(Lp, Li, Lx, dinv, work, y, lo)
             else:
                 factor_solve_into(kind, perm, Lp, Li, Lx, dinv, cbT, res, work, y)
             for i in range(nc):  # rho: kappa-scaled gap (stencil_dot of u, pv, the slopes)
@@ -596,20 +487,20 @@ def steps_on(S, P, ws, j0, count, F, Rp, Ri, X3, sym, fuse, Op, Om, Oi, Os, OV, 
                 for kk in range(w + 1):
                     d = D[i, kk]
                     if d < n:
-                        sy += W[i, kk] * (y[perm[d]] if fuse else y[d])
+                        sy += W[i, kk] * (y[perm[d]] if sparse else y[d])
                 rhs[i] = sy + rho[i]
             P[:] = np.linalg.solve(A, rhs)
-            if fuse:  # z + L^-1 (-P H^T p): the forward substitution from the stencils' first
+            if sparse:  # z + L^-1 (-P H^T p): the forward substitution from the stencils' first
                 for i in range(lo, n):
-                    work[i] = 0.0
+                    res[i] = 0.0
                 for i in range(nc):
                     p = P[i]
                     for kk in range(w + 1):
                         d = D[i, kk]
                         if d < n:
-                            work[perm[d]] -= Hw[i, kk] * p
-                _forward_from(Lp, Li, Lx, work, res, lo)
-                _back_onto_state(Lp, Li, Lx, dinv, iperm, res, S, c, a0, a1)
+                            res[perm[d]] -= Hw[i, kk] * p
+                _forward_from(Lp, Li, Lx, res, work, lo)
+                _back_onto_state(Lp, Li, Lx, dinv, iperm, work, S, c, a0, a1)
             else:
                 for i in range(nc):  # the contact forces off the right-hand side, in place
                     p = P[i]

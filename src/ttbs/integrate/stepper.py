@@ -161,8 +161,11 @@ class Stepper:
         self._M = sp.csr_matrix(sub.M)
         self._C = sp.csr_matrix(sub.C)
         self._R = kernels.residual_operator(self._K, self._M, self._C, self._c)
-        # the compiled step's residual summed in the forward substitution (the sparse factor)
-        self._O = kernels.fused_operator(self._R, self.factor.compiled)
+        # the DOF at each position of the sparse factor's order (the compiled step's passes)
+        cmp = self.factor.compiled
+        self._iperm = np.zeros(0, dtype=np.int64)
+        if cmp is not None and cmp[0] == 0:
+            self._iperm = np.argsort(cmp[1]).astype(np.int64)
         self._F = np.asarray(sub.F, dtype=float)
 
     def same_matrices(self, sub: Subsystem, rtol: float = 1e-12) -> bool:
@@ -246,8 +249,7 @@ class Stepper:
 
     def kernel_parts(self) -> tuple[tuple, tuple, tuple]:
         """The arguments of :func:`kernels.fused_steps` that are the stepper's, in three
-        groups around the state and the loads: ``(F, Rp, Ri, X3, sym)`` with
-        :func:`kernels.fused_operator`'s arrays, then from the moving
+        groups around the state and the loads: ``(F, Rp, Ri, X3, sym, iperm)``, then from the moving
         forces' stencils to the Green cache's stamps, then from the cached blocks to ``a1``
         (the cache's clock goes between the last two). Built again for every call: the Green
         cache's arrays grow, and ``prepare`` replaces the geometry."""
@@ -259,7 +261,7 @@ class Stepper:
             geo = (_EMPTY3I, _EMPTY3, _EMPTY3, _EMPTY2, _EMPTY2)
         cache = ct.cache
         assert self.factor.compiled is not None
-        return ((self._F, *self._R, *self._O),
+        return ((self._F, *self._R, self._iperm),
                 (self._fd, self._fw, *self.factor.compiled, *geo, ct.D, ct.Hw, ct.Pw,
                  float(self.sys.speed), ct.c_over, ct.k_over, ct.inv_kappa, ct.has_damper,
                  cache.G, cache.slot_of, cache.stamp),
