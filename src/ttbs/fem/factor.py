@@ -210,7 +210,8 @@ class SPDFactor:
                 raise SolverError(_NOT_PD)
             self._cb = c
             e, z = np.zeros(0, dtype=np.int64), np.zeros(0)
-            self.compiled = (1, self.perm, e, e, z, z, np.ascontiguousarray(c.T))
+            # the compiled substitutions multiply by the pivots' inverses (ldl.band_solve)
+            self.compiled = (1, self.perm, e, e, z, 1.0 / c[0], np.ascontiguousarray(c.T))
             self.bandwidth = band
             self.fill = (band + 1) * self.n
             self.kind = "band"

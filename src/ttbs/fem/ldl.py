@@ -69,28 +69,30 @@ def ldl_back(Lp, Li, Lx, dinv, z, y, lo):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
-def band_solve(cbT, perm, b):  # pragma: no cover - compiled
+def band_solve(cbT, dinv, perm, b):  # pragma: no cover - compiled
     """``x`` with ``A x = b`` for the banded Cholesky factor of ``A[perm][:, perm]``:
     ``cbT[j, i] = L[j + i, j]`` (LAPACK's lower band storage ``dpbtrf`` gives, transposed so
-    that each column of ``L`` is contiguous); the same substitutions as ``dpbtrs``, in one
-    compiled call with the two permutations."""
+    that each column of ``L`` is contiguous), ``dinv[j] = 1 / L[j, j]``; the substitutions of
+    ``dpbtrs`` but for a product by ``dinv`` where it divides by the pivot (round-off: the
+    divisions, each on the substitution's chain of dependent operations, made it 1.35 times
+    slower), in one compiled call with the two permutations."""
     n = b.shape[0]
     out = np.empty(n)
-    band_solve_into(cbT, perm, b, np.empty(n), out)
+    band_solve_into(cbT, dinv, perm, b, np.empty(n), out)
     return out
 
 
 @njit(cache=True, nogil=True)
-def band_solve_into(cbT, perm, b, x, out):  # pragma: no cover - compiled
+def band_solve_into(cbT, dinv, perm, b, x, out):  # pragma: no cover - compiled
     """:func:`band_solve` into ``out``, with ``x`` (``n``) the room of the substitutions.
     ``out`` may be ``b``."""
-    band_substitute(cbT, perm, b, x)
+    band_substitute(cbT, dinv, perm, b, x)
     for k in range(b.shape[0]):
         out[perm[k]] = x[k]
 
 
 @njit(cache=True, nogil=True, inline="always")
-def band_substitute(cbT, perm, b, x):  # pragma: no cover - compiled
+def band_substitute(cbT, dinv, perm, b, x):  # pragma: no cover - compiled
     """The substitutions of :func:`band_solve`: ``x`` the solution in the factor's order
     (``out[perm[k]] = x[k]``)."""
     n, width = cbT.shape
@@ -98,7 +100,7 @@ def band_substitute(cbT, perm, b, x):  # pragma: no cover - compiled
     for k in range(n):
         x[k] = b[perm[k]]
     for j in range(n):
-        xj = x[j] / cbT[j, 0]
+        xj = x[j] * dinv[j]
         x[j] = xj
         m = min(kd, n - 1 - j)
         for i in range(1, m + 1):
@@ -108,7 +110,7 @@ def band_substitute(cbT, perm, b, x):  # pragma: no cover - compiled
         m = min(kd, n - 1 - j)
         for i in range(1, m + 1):
             s -= cbT[j, i] * x[j + i]
-        x[j] = s / cbT[j, 0]
+        x[j] = s * dinv[j]
 
 
 @njit(cache=True, nogil=True)
@@ -117,7 +119,7 @@ def factor_solve(kind, perm, Lp, Li, Lx, dinv, cbT, b):  # pragma: no cover - co
     ``SPDFactor.compiled`` (the other kind's arrays are empty)."""
     if kind == 0:
         return ldl_solve(perm, Lp, Li, Lx, dinv, b)
-    return band_solve(cbT, perm, b)
+    return band_solve(cbT, dinv, perm, b)
 
 
 @njit(cache=True, nogil=True)
@@ -126,7 +128,7 @@ def factor_solve_into(kind, perm, Lp, Li, Lx, dinv, cbT, b, work, x):  # pragma:
     if kind == 0:
         ldl_solve_into(perm, Lp, Li, Lx, dinv, b, work, x)
     else:
-        band_solve_into(cbT, perm, b, work, x)
+        band_solve_into(cbT, dinv, perm, b, work, x)
 
 
 @njit(cache=True, nogil=True)

@@ -274,7 +274,7 @@ def _solve_onto_state(kind, perm, Lp, Li, Lx, dinv, cbT, b, y, S, c, a0, a1
         for i in range(b.shape[0]):  # the ldl's x[i] = y[perm[i]]
             _new_state(S, i, y[perm[i]], c, a0, a1)
     else:
-        band_substitute(cbT, perm, b, y)
+        band_substitute(cbT, dinv, perm, b, y)
         for k in range(b.shape[0]):  # the band's x[perm[k]] = y[k]
             _new_state(S, perm[k], y[k], c, a0, a1)
 
