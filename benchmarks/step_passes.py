@@ -16,7 +16,9 @@ rounds (``--rounds``, 5), and the median of the per-round ratios printed with th
 Round 19 (where the factor is the sparse ``L D L^T``):
 
 - the substitutions (``ldl.ldl_substitute``) with unsigned indices against the signed ones of
-  the form before (written out below);
+  the form before (written out below); the banded ones (``ldl.band_substitute``, where a
+  subsystem has the band: the default case's C) multiplying by the pivots' inverses against
+  dividing by the pivots;
 - a step without contacts: the residual, the substitutions and the update as round 18 left
   them (signed indices; the update a pass of its own out of the factor's order, dividing by
   ``b dt``) against round 19's (the forward pass by position, then the back pass writing each
@@ -149,6 +151,38 @@ def _substitute_old(perm, Lp, Li, Lx, dinv, b, y):
 
 
 @njit(cache=False)
+def _band_old(cbT, perm, b, x):
+    """``ldl.band_substitute`` before round 19: a division by the pivot a row and pass."""
+    n, width = cbT.shape
+    kd = width - 1
+    for k in range(n):
+        x[k] = b[perm[k]]
+    for j in range(n):
+        xj = x[j] / cbT[j, 0]
+        x[j] = xj
+        m = min(kd, n - 1 - j)
+        for i in range(1, m + 1):
+            x[j + i] -= cbT[j, i] * xj
+    for j in range(n - 1, -1, -1):
+        s = x[j]
+        m = min(kd, n - 1 - j)
+        for i in range(1, m + 1):
+            s -= cbT[j, i] * x[j + i]
+        x[j] = s / cbT[j, 0]
+
+
+@njit(cache=False)
+def _band_loop(old, cbT, dinv, perm, b, count):
+    x = np.empty(b.shape[0])
+    for _ in range(count):
+        if old:
+            _band_old(cbT, perm, b, x)
+        else:
+            ldl.band_substitute(cbT, dinv, perm, b, x)
+    return x
+
+
+@njit(cache=False)
 def _substitute_loop(old, perm, Lp, Li, Lx, dinv, b, count):
     y = np.empty(b.shape[0])
     for _ in range(count):
@@ -242,6 +276,13 @@ def main() -> None:
         _pair("a solve and the update",
               (_update_loop, (True, *cmp, b, S1, st._c, sch.a0, sch.a1)),
               (_update_loop, (False, *cmp, b, S2, st._c, sch.a0, sch.a1)), 2000, args.rounds)
+        if cmp[0] == 1:  # the band
+            band = (cmp[6], cmp[5], cmp[1], b)
+            x_old, x_new = _band_loop(True, *band, 1), _band_loop(False, *band, 1)
+            assert np.abs(x_old - x_new).max() <= 1e-13 * np.abs(x_old).max()
+            print(f"  round 19 (a band of {cmp[6].shape[1]}):")
+            _pair("the banded substitutions", (_band_loop, (True, *band)),
+                  (_band_loop, (False, *band)), 20000, args.rounds)
         if cmp[0] != 0:
             continue
         print(f"  round 19 ({cmp[3].shape[0]} entries of L):")

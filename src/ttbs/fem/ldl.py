@@ -4,9 +4,10 @@ SuperLU in symmetric mode (``ttbs.fem.factor``) factorizes ``P A P^T = L U`` wit
 lower triangular and, for a symmetric matrix with no row interchange, ``U = D L^T`` up to
 rounding. A solve then needs ``L`` alone: ``L y = P b``, then ``L^T z = D^-1 y``, then
 ``x = P^T z``, both passes reading the strictly lower entries of ``L`` column by column (CSC).
-Compiled, one pass over ``L`` costs about 1.7 ns an entry here, where SuperLU's own solve
-spends most of its time in the call and LAPACK's banded solve (``dpbtrs``) reads every entry of
-the band, the zeros inside it too (``docs/performance.md``).
+Compiled, one pass over ``L`` costs about 1.3 ns an entry (1.7 ns before its indices were
+unsigned), where SuperLU's own solve spends most of its time in the call and LAPACK's banded
+solve (``dpbtrs``) reads every entry of the band, the zeros inside it too
+(``docs/performance.md``).
 """
 
 from __future__ import annotations
