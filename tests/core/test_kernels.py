@@ -349,8 +349,7 @@ def test_the_solves_into_room_and_onto_the_state_are_the_solve_and_the_newmark_u
     ldl.factor_solve_into(*f.compiled, bb, work, bb)
     assert np.array_equal(bb, x)
     g, be, dt = 0.6, 0.3025, 1e-3
-    c = np.array([be * dt, 0.5 / be - 1.0, g / be - 1.0, dt * (0.5 * g / be - 1.0),
-                  1.0 / (be * dt)])
+    c = np.array([be * dt, 0.5 / be - 1.0, g / be - 1.0, dt * (0.5 * g / be - 1.0)])
     a0, a1 = 1.0 / (be * dt * dt), g / (be * dt)
     u, v, a = rng.normal(size=(3, n))
     S = np.column_stack([-u, v, a])
@@ -374,8 +373,7 @@ def _sparse_case(n: int, seed: int) -> tuple:
                                                + rng.uniform(1, 2, n))))
     K, M, C = mats
     b_, g_, dt = 0.3025, 0.6, 1e-3
-    c = np.array([b_ * dt, 0.5 / b_ - 1.0, g_ / b_ - 1.0, dt * (0.5 * g_ / b_ - 1.0),
-                  1.0 / (b_ * dt)])
+    c = np.array([b_ * dt, 0.5 / b_ - 1.0, g_ / b_ - 1.0, dt * (0.5 * g_ / b_ - 1.0)])
     a0, a1 = 1.0 / (b_ * dt * dt), g_ / (b_ * dt)
     S0 = sp.csr_matrix(K + a0 * M + a1 * C)
     order = rng.permutation(n)
@@ -399,7 +397,7 @@ def test_the_passes_by_position_are_the_solve_and_write_the_newmark_update() -> 
     position (``iperm``, the DOF at each), ``ldl_forward`` and ``_back_onto_state``, on 30 DOFs
     in a random factor order whose ``L`` has fill: ``S0 du = r`` checked with ``S0`` itself
     (not the factor), and the state is Newmark's update written out here (``u1 = u + du``,
-    ``v1 = pv + a1 du``, ``a1_ = pa + a0 du``; ``c[4] = 1 / c[0]``). It would catch a DOF
+    ``v1 = pv + a1 du``, ``a1_ = pa + a0 du``). It would catch a DOF
     given another's increment (a position taken for a DOF), a pass that skips the first or last
     position, a coefficient on the wrong term."""
     from ttbs.fem import ldl

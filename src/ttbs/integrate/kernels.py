@@ -281,14 +281,12 @@ def _solve_onto_state(kind, perm, Lp, Li, Lx, dinv, cbT, b, y, S, c, a0, a1
 
 @njit(cache=True, nogil=True, inline="always")
 def _new_state(S, i, x, c, a0, a1):  # pragma: no cover - compiled
-    """DOF ``i`` of the interleaved state ``S`` after a step of ``du_i = x``; ``c[4] = 1 /
-    c[0]``: a product where :func:`newmark_residual` divides (a division a DOF was a third of
-    the update's pass; the two differ in the last bit)."""
+    """DOF ``i`` of the interleaved state ``S`` after a step of ``du_i = x``."""
     vi = S[i, 1]
     ai = S[i, 2]
     S[i, 0] = S[i, 0] - x
     S[i, 1] = (-c[2] * vi - c[3] * ai) + a1 * x
-    S[i, 2] = (-vi * c[4] - c[1] * ai) + a0 * x
+    S[i, 2] = (-vi / c[0] - c[1] * ai) + a0 * x
 
 
 @njit(cache=True, nogil=True, inline="always")

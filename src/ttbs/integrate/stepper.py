@@ -153,10 +153,8 @@ class Stepper:
         self.has_forces = len(sub.force_offset) > 0 and len(sub.lines) > 0
         self._times: NDArray[np.float64] = np.zeros(0)
         b, g, dt = scheme.beta, scheme.gamma, scheme.dt
-        # the coefficients of the incremental predictors (kernels.newmark_residual), and
-        # 1 / (b dt), by which the compiled update multiplies where the residual divides
-        self._c = np.array([b * dt, 0.5 / b - 1.0, g / b - 1.0, dt * (0.5 * g / b - 1.0),
-                            1.0 / (b * dt)])
+        # the coefficients of the incremental predictors (kernels.newmark_residual)
+        self._c = np.array([b * dt, 0.5 / b - 1.0, g / b - 1.0, dt * (0.5 * g / b - 1.0)])
         self._K = sp.csr_matrix(sub.K)
         self._M = sp.csr_matrix(sub.M)
         self._C = sp.csr_matrix(sub.C)
