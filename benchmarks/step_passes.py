@@ -79,6 +79,7 @@ def _residual_loop(old, F, Rp, Ri, X3, sym, S, count):
 @njit(cache=False)
 def _update_loop(old, kind, perm, Lp, Li, Lx, dinv, cbT, b, S, c, a0, a1, count):
     n = b.shape[0]
+    iperm = np.argsort(perm)  # the DOF at each position (the sparse factor's passes)
     work, du = np.empty(n), np.empty(n)
     for _ in range(count):
         if old:
@@ -90,7 +91,8 @@ def _update_loop(old, kind, perm, Lp, Li, Lx, dinv, cbT, b, S, c, a0, a1, count)
                 S[i, 1] = (-c[2] * vi - c[3] * ai) + a1 * x
                 S[i, 2] = (-vi / c[0] - c[1] * ai) + a0 * x
         else:
-            kernels._solve_onto_state(kind, perm, Lp, Li, Lx, dinv, cbT, b, work, S, c, a0, a1)
+            kernels._solve_onto_state(kind, perm, Lp, Li, Lx, dinv, cbT, iperm, b, work, S, c,
+                                      a0, a1)
     return S
 
 

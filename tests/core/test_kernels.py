@@ -353,7 +353,8 @@ def test_the_solves_into_room_and_onto_the_state_are_the_solve_and_the_newmark_u
     a0, a1 = 1.0 / (be * dt * dt), g / (be * dt)
     u, v, a = rng.normal(size=(3, n))
     S = np.column_stack([-u, v, a])
-    kernels._solve_onto_state(*f.compiled, b, np.full(n, np.nan), S, c, a0, a1)
+    iperm = np.argsort(f.compiled[1])  # the DOF at each position of the factor's order
+    kernels._solve_onto_state(*f.compiled, iperm, b, np.full(n, np.nan), S, c, a0, a1)
     pv = -(g / be - 1.0) * v - dt * (g / (2 * be) - 1.0) * a
     pa = -v / (be * dt) - (1 / (2 * be) - 1.0) * a
     assert _close(-S[:, 0], u + x)

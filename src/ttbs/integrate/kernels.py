@@ -21,7 +21,6 @@ from ttbs.fem.ldl import (
     factor_solve_into,
     ldl_back,
     ldl_forward,
-    ldl_substitute,
 )
 
 
@@ -261,18 +260,20 @@ def _residual_into(res, Rp, Ri, X3, sym, S):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _solve_onto_state(kind, perm, Lp, Li, Lx, dinv, cbT, b, y, S, c, a0, a1
+def _solve_onto_state(kind, perm, Lp, Li, Lx, dinv, cbT, iperm, b, y, S, c, a0, a1
                       ):  # pragma: no cover - compiled
     """``du`` with ``S0 du = b`` (:func:`ttbs.fem.ldl.factor_solve`'s substitutions, ``y`` their
     room) and the new state over the old in the interleaved ``S = (-u, v, a)``: ``u1 = u +
     du``, ``v1 = pv + a1 du``, ``a1_ = pa + a0 du`` (:func:`newmark_residual`'s predictors,
-    ``c`` its coefficients), each DOF as its ``du`` leaves the factor's order: the solve's last
-    pass and the update in one (``benchmarks/step_passes.py``: 1.2 to 1.3 times faster than
-    the solve into an array and then the update)."""
+    ``c`` its coefficients), each DOF as its ``du`` is found: the solve's last pass and the
+    update in one (``benchmarks/step_passes.py``). With the sparse factor the back pass writes
+    the state by position (:func:`_back_onto_state`, ``iperm`` the DOF at each), with the
+    band the pass out of the factor's order does."""
     if kind == 0:
-        ldl_substitute(perm, Lp, Li, Lx, dinv, b, y)
-        for i in range(b.shape[0]):  # the ldl's x[i] = y[perm[i]]
-            _new_state(S, i, y[perm[i]], c, a0, a1)
+        for i in range(b.shape[0]):
+            y[perm[i]] = b[i]
+        ldl_forward(Lp, Li, Lx, y)
+        _back_onto_state(Lp, Li, Lx, dinv, iperm, y, S, c, a0, a1)
     else:
         band_substitute(cbT, dinv, perm, b, y)
         for k in range(b.shape[0]):  # the band's x[perm[k]] = y[k]
@@ -426,15 +427,9 @@ def steps_on(S, P, ws, j0, count, F, Rp, Ri, X3, sym, iperm, c, loads, fdofs, fw
             if d < n:
                 res[d] += fw[j, i]
         _residual_into(res, Rp, Ri, X3, sym, S)
-        if sparse:  # z (work): the forward substitution's result, by position
-            for i in range(n):
-                work[perm[i]] = res[i]
-            ldl_forward(Lp, Li, Lx, work)
         if nc == 0:
-            if sparse:
-                _back_onto_state(Lp, Li, Lx, dinv, iperm, work, S, c, a0, a1)
-            else:
-                _solve_onto_state(kind, perm, Lp, Li, Lx, dinv, cbT, res, work, S, c, a0, a1)
+            _solve_onto_state(kind, perm, Lp, Li, Lx, dinv, cbT, iperm, res, work, S, c, a0,
+                              a1)
         else:
             r = r_all[j]
             dr = dr_all[j] if has_damper else r
@@ -455,7 +450,11 @@ def steps_on(S, P, ws, j0, count, F, Rp, Ri, X3, sym, iperm, c, loads, fdofs, fw
                     for kk in range(w + 1):
                         W[i, kk] = Hw[i, kk]
             A = capacitance(G, slots, changed, Gs, W, Hw, A_vehicle, inv_kappa)
-            if sparse:  # y by position, from the last position down to the stencils' first
+            if sparse:  # z (work) by position: the forward pass; y: the back pass, from the
+                # last position down to the stencils' first
+                for i in range(n):
+                    work[perm[i]] = res[i]
+                ldl_forward(Lp, Li, Lx, work)
                 lo = n
                 for i in range(nc):
                     for kk in range(w + 1):
@@ -506,7 +505,8 @@ def steps_on(S, P, ws, j0, count, F, Rp, Ri, X3, sym, iperm, c, loads, fdofs, fw
                         d = D[i, kk]
                         if d < n:
                             res[d] -= Hw[i, kk] * p
-                _solve_onto_state(kind, perm, Lp, Li, Lx, dinv, cbT, res, work, S, c, a0, a1)
+                _solve_onto_state(kind, perm, Lp, Li, Lx, dinv, cbT, iperm, res, work, S, c,
+                                  a0, a1)
             clock += 1
         done = k + 1
         row = row0 + k
