@@ -22,7 +22,8 @@ are the consistent (Hermite) shares of the force.
 
 Both midspan deflection histories are checked against the modal series of the moving force
 (``tests/analytical/oracles.py``, 60 modes): the largest error over the 4,001 instants,
-relative to the largest deflection of the series, must be below ``TOL``.
+relative to the largest deflection of the series, must be below ``TOL`` (``TOL_FINE`` from
+10,000 elements, where Newmark's solution itself is 1e-3 from the series).
 
 Timed, for each size, interleaved (OpenSees, ttbs, OpenSees, ttbs, ...) ``--repeat`` times in
 this one process, the median reported (the machine may be shared and noisy):
@@ -62,7 +63,16 @@ E, A = 3.45e10, 8.8889  # the box girder of docs/reference-data.md (axial DOFs o
 SPEED = 300.0 / 3.6
 DT, STEPS = 1e-4, 4000
 TOL = 1e-3
-"""Largest midspan error over the run / largest modal-series deflection."""
+"""Largest midspan error over the run / largest modal-series deflection, up to 1,000 elements."""
+TOL_FINE = 3e-3
+"""The same from 10,000 elements (2 mm): Newmark's own solution is 9.9e-4 from the series there
+(with the residual in extended precision: the force crosses four elements a step), and each
+code's factor adds its rounding (a relative error near 1e-6 a solve, ``cond(S0)`` times the
+rounding unit) on top: 5e-4 between the band and SuperLU (``docs/performance.md``)."""
+
+
+def tolerance(n_el: int) -> float:
+    return TOL if n_el < 10000 else TOL_FINE
 
 COUPLED = """\
 name = "peer-coupled"
@@ -188,7 +198,8 @@ def peer(sizes: list[int], repeat: int) -> None:
           f"{L:g} m beam, {STEPS} steps of {DT:g} s, no damping; openseespy "
           f"{_opensees_version()}, ttbs {ttbs.__version__}, numpy {np.__version__}")
     print(f"midspan: the modal series peaks at {1e3 * np.max(np.abs(ref)):.4f} mm; "
-          f"tolerance {TOL:.1%} of it on the largest error over the run")
+          f"tolerance {TOL:.1%} of it on the largest error over the run ({TOL_FINE:.1%} from "
+          "10,000 elements)")
     ttbs_run(sizes[0])  # warm-up: the first call imports the lazily loaded modules
     rows = []
     with tempfile.TemporaryDirectory() as folder:
@@ -214,9 +225,9 @@ def peer(sizes: list[int], repeat: int) -> None:
         ratios = [o["step_s"] / t["step_s"] for o, t in zip(runs["os"], runs["tt"], strict=True)]
         print(f"{'':>9}  stepping ratio of each repeat: "
               + ", ".join(f"{r:.1f}" for r in ratios))
-    bad = [(n, k) for n, _, err, _ in rows for k, e in err.items() if e > TOL]
+    bad = [(n, k) for n, _, err, _ in rows for k, e in err.items() if e > tolerance(n)]
     if bad:
-        print(f"FAILED: error above {TOL:.1%} of the modal series: {bad}")
+        print(f"FAILED: error above the tolerance of the modal series: {bad}")
     print("target: ttbs at least 5x faster in stepping at every size: "
           + ("met" if all(m["os"]["step_s"] >= 5 * m["tt"]["step_s"] for _, m, _, _ in rows)
              else "NOT met"))

@@ -1,4 +1,4 @@
-"""The passes of a step that rounds 18 and 19 rewrote, each against the form it replaced, side by
+"""The passes of a step that rounds 18 to 20 rewrote, each against the form it replaced, side by
 side.
 
 On a case's MTS partition (default ``viaduct-10x32``: its 2612-DOF fine and 1054-DOF coarse
@@ -6,8 +6,8 @@ subsystems), each pass is timed in a compiled loop, the old form and the new one
 rounds (``--rounds``, 5), and the median of the per-round ratios printed with their spread
 (the machine is shared and its speed drifts: only times taken seconds apart compare):
 
-- the residual (``kernels._residual_into``, unsigned indices on flat views) against the same
-  sums with signed indices on 2-D arrays (the form before, written out below);
+- the residual with unsigned indices on flat views (round 18's, written out below) against
+  the same sums with signed indices on 2-D arrays (the form before, written out below);
 - a solve and Newmark's update in one pass (``kernels._solve_onto_state``) against the solve
   into an array and then the update (the form before);
 - F's load predicted from C's motion over ``kernels.interface_pattern`` (``_state_dots``)
@@ -24,9 +24,13 @@ Round 19 (where the factor is the sparse ``L D L^T``):
   ``b dt``) against round 19's (the forward pass by position, then the back pass writing each
   DOF's new state as it goes, multiplying by ``1 / (b dt)``: ``kernels._back_onto_state``).
 
-Each pair is also checked to give the same numbers (the residual, the predicted load and the
-substitutions to the last bit, the update and the steps to round-off). The figures are
-in ``docs/performance.md`` (rounds 18 and 19).
+Round 20: the residual as ``kernels._residual_into`` sums it now, the stiffness's products
+apart from the others (they were rounded together, ``docs/method.md``, "Rounding in the
+residual"), against round 18's form.
+
+Each pair is also checked to give the same numbers (the residual of round 18, the predicted
+load and the substitutions to the last bit; round 20's residual, the update and the steps to
+round-off). The figures are in ``docs/performance.md`` (rounds 18 to 20).
 
 Usage: python benchmarks/step_passes.py [CASE] [--rounds R]
 """
@@ -65,14 +69,44 @@ def _residual_old(res, Rp, Ri, X3, S):
 
 
 @njit(cache=False)
-def _residual_loop(old, F, Rp, Ri, X3, sym, S, count):
+def _residual_mixed(res, Rp, Ri, X3, S):
+    """The symmetric residual pass of rounds 18 and 19: unsigned indices on flat views, the
+    stiffness's products summed with the others (round 20 sums them apart)."""
+    X = X3.reshape(X3.size)
+    T = S.reshape(S.size)
+    one, two, three = np.uint64(1), np.uint64(2), np.uint64(3)
+    for r in range(res.shape[0]):
+        r3 = three * np.uint64(r)
+        s0, s1, s2 = T[r3], T[r3 + one], T[r3 + two]
+        q0 = np.uint64(Rp[r])
+        q1 = np.uint64(Rp[r + 1])
+        acc = res[r]
+        if q0 < q1:
+            d = three * q0
+            acc += X[d] * s0 + X[d + one] * s1 + X[d + two] * s2
+        for q in range(q0 + one, q1):
+            j = np.uint64(Ri[q])
+            j3 = three * j
+            q3 = three * q
+            k0, k1, k2 = X[q3], X[q3 + one], X[q3 + two]
+            acc += k0 * T[j3] + k1 * T[j3 + one] + k2 * T[j3 + two]
+            res[j] += k0 * s0 + k1 * s1 + k2 * s2
+        res[r] = acc
+
+
+@njit(cache=False)
+def _residual_loop(form, F, Rp, Ri, X3, sym, S, count):
+    """``form`` 0: before round 18; 1: rounds 18-19; 2: today's (``kernels._residual_into``)."""
     res = np.empty(F.shape[0])
+    kr = np.zeros(F.shape[0])
     for _ in range(count):
         res[:] = F
-        if old:
+        if form == 0:
             _residual_old(res, Rp, Ri, X3, S)
+        elif form == 1:
+            _residual_mixed(res, Rp, Ri, X3, S)
         else:
-            kernels._residual_into(res, Rp, Ri, X3, sym, S)
+            kernels._residual_into(res, Rp, Ri, X3, sym, S, kr)
     return res
 
 
@@ -202,11 +236,11 @@ def _step_loop(old, F, Rp, Ri, X3, sym, iperm, cmp, S, c, a0, a1, count):
     ``b dt``) or round 19's (the forward pass by position, the back pass writing the state)."""
     kind, perm, Lp, Li, Lx, dinv, cbT = cmp
     n = F.shape[0]
-    res, work = np.empty(n), np.empty(n)
+    res, work, kr = np.empty(n), np.empty(n), np.zeros(n)
     for _ in range(count):
         for i in range(n):
             res[i] = F[i]
-        kernels._residual_into(res, Rp, Ri, X3, sym, S)
+        kernels._residual_into(res, Rp, Ri, X3, sym, S, kr)
         if old:
             _substitute_old(perm, Lp, Li, Lx, dinv, res, work)
             for i in range(n):
@@ -262,10 +296,13 @@ def main() -> None:
         S = rng.normal(size=(st.n, 3))
         print(f"{label} ({st.n} DOFs, {Ri.shape[0]} residual entries, symmetric {sym}):")
         if sym:
-            assert np.array_equal(_residual_loop(True, F, Rp, Ri, X3, sym, S, 1),
-                                  _residual_loop(False, F, Rp, Ri, X3, sym, S, 1))
-            _pair("the residual", (_residual_loop, (True, F, Rp, Ri, X3, sym, S)),
-                  (_residual_loop, (False, F, Rp, Ri, X3, sym, S)), 5000, args.rounds)
+            r0, r1, r2 = (_residual_loop(f, F, Rp, Ri, X3, sym, S, 1) for f in (0, 1, 2))
+            assert np.array_equal(r0, r1)  # the same sums in the same order
+            assert np.abs(r1 - r2).max() <= 1e-12 * np.abs(X3).max() * np.abs(S).max()
+            _pair("the residual", (_residual_loop, (0, F, Rp, Ri, X3, sym, S)),
+                  (_residual_loop, (1, F, Rp, Ri, X3, sym, S)), 5000, args.rounds)
+            _pair("round 20: K's share apart", (_residual_loop, (1, F, Rp, Ri, X3, sym, S)),
+                  (_residual_loop, (2, F, Rp, Ri, X3, sym, S)), 5000, args.rounds)
         cmp = st.factor.compiled
         if cmp is None:
             continue

@@ -172,6 +172,42 @@ def test_newmark_residual_is_the_three_products(sym: bool) -> None:
     assert np.abs(r - want).max() <= TOL * scale
 
 
+@pytest.mark.parametrize("sym", [True, False], ids=["symmetric", "general"])
+def test_the_stiffness_products_are_summed_apart_from_the_inertia_and_damping_terms(
+        sym: bool) -> None:
+    """``K u`` as a sum of terms far larger than itself, each exact: ``K`` a graph Laplacian
+    of 30 DOFs (integer weights times 2**40, every row summing to 0) and ``u`` a constant
+    (3 * 2**-10), so that every product and partial sum is an integer times 2**30, exact in
+    floating point, and ``K u = 0`` exactly; the mass and damping terms random, of order 1e4.
+    The residual must then be ``F - M pa - C pv`` to round-off at its own scale. Summed with
+    the stiffness's products, the mass terms are rounded to the last place of partial sums of
+    some 2**38 (6e-5, 4e-9 of them): the rounding that put a coherent load on a 10,000-element
+    beam (``docs/method.md``, "Rounding in the residual"). Symmetric (the upper triangle, the
+    mirrors scattered) and general (``C`` slightly asymmetric): it would catch either branch
+    summing ``K``'s products, or scattering its mirrors, with the others."""
+    n = 30
+    rng = np.random.default_rng(31)
+    W = np.triu(rng.integers(1, 17, size=(n, n)) * (rng.random((n, n)) < 0.2), 1)
+    W = W + W.T if sym else W + np.triu(rng.integers(1, 17, size=(n, n)), 1).T * (W.T > 0)
+    Kd = (np.diag(W.sum(axis=1)) - W) * 2.0**40
+    assert np.all(Kd.sum(axis=1) == 0.0)
+    _, M, C = _mats(n, 3, True)
+    if not sym:
+        C = C + sp.csr_matrix(([1e-6], ([0], [n - 1])), shape=(n, n))
+    b_, g_, dt = 0.3025, 0.6, 1e-3
+    c = np.array([b_ * dt, 0.5 / b_ - 1.0, g_ / b_ - 1.0, dt * (0.5 * g_ / b_ - 1.0)])
+    R = kernels.residual_operator(sp.csr_matrix(Kd), M, C, c)
+    assert R[-1] is sym
+    u = np.full(n, 3.0 * 2.0**-10)
+    F, v, a = (rng.normal(size=n) for _ in range(3))
+    pa = -v / (b_ * dt) - (0.5 / b_ - 1.0) * a
+    pv = -(g_ / b_ - 1.0) * v - dt * (0.5 * g_ / b_ - 1.0) * a
+    assert np.array_equal(Kd @ u, np.zeros(n))
+    want = F - M.toarray() @ pa - C.toarray() @ pv
+    r, _, _ = kernels.newmark_residual(F, *R, u, v, a, c)
+    assert np.abs(r - want).max() <= TOL * np.abs(want).max()
+
+
 def test_the_residual_operator_keeps_the_upper_triangle_of_symmetric_matrices_only() -> None:
     """The operator's arrays: for symmetric ``K, M, C`` the upper triangle of their union
     pattern with every diagonal entry first in its row (stored even where all three are 0),

@@ -164,7 +164,7 @@ def newmark_residual(F, Rp, Ri, X3, sym, u, v, a, c):  # pragma: no cover - comp
         s[r, 0] = -u[r]
         s[r, 1] = v[r]
         s[r, 2] = a[r]
-    _residual_into(res, Rp, Ri, X3, sym, s)
+    _residual_into(res, Rp, Ri, X3, sym, s, np.zeros(n))
     return res, pv, pa
 
 
@@ -219,14 +219,26 @@ def add_pair_products(q, sign, Kp, Ki, Kx, Cp, Ci, Cx, u, v):  # pragma: no cove
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _residual_into(res, Rp, Ri, X3, sym, S):  # pragma: no cover - compiled
-    """``res += -K u + V v + A a`` (:func:`newmark_residual`'s pass over the union pattern)
-    with the state read from ``S``, the interleaved ``(-u, v, a)`` of each DOF.
+def _residual_into(res, Rp, Ri, X3, sym, S, kr):  # pragma: no cover - compiled
+    """``res += V v + A a - K u`` (:func:`newmark_residual`'s pass over the union pattern)
+    with the state read from ``S``, the interleaved ``(-u, v, a)`` of each DOF, and ``kr``
+    ``(n,)`` the room of the stiffness's share in the symmetric form: zeros, which it leaves
+    zero (each entry is cleared once read, so no pass of its own clears it: 1.15 against 1.2-1.3
+    times round 19's pass, ``benchmarks/step_passes.py``).
+
+    The products of ``K`` are summed apart from the others and added to them last, when
+    they have cancelled: ``K u`` is a sum of terms far larger than itself (a 2 mm beam
+    element: entries of 6e20 N/m times 1e-4 m), and a small term added to such a partial sum
+    is rounded to the partial sum's last place by a rule that depends on the small term alone.
+    The inertia terms are smooth along a member, so that rounding was the same on every row:
+    a coherent load error (a 20 m beam of 10,000 elements: -3,200 N on its first mode, against
+    15 N with the shares apart) and a midspan error of a quarter of the peak
+    (``docs/method.md``, "Rounding in the residual").
 
     ``X3`` and ``S`` are read through flat views and every index is unsigned: a signed index
     costs numba a test for a negative value (counted from the end) at each read, and these
     tests were a fifth of the pass (``benchmarks/step_passes.py``: 1.2 times faster on the
-    viaduct's 2612 and 1054 DOFs, the same sums in the same order)."""
+    viaduct's 2612 and 1054 DOFs)."""
     n = res.shape[0]
     X = X3.reshape(X3.size)
     T = S.reshape(S.size)
@@ -238,25 +250,32 @@ def _residual_into(res, Rp, Ri, X3, sym, S):  # pragma: no cover - compiled
             q0 = np.uint64(Rp[r])
             q1 = np.uint64(Rp[r + 1])
             acc = res[r]
+            kacc = kr[r]
+            kr[r] = 0.0
             if q0 < q1:  # the diagonal
                 d = three * q0
-                acc += X[d] * s0 + X[d + one] * s1 + X[d + two] * s2
+                kacc += X[d] * s0
+                acc += X[d + one] * s1 + X[d + two] * s2
             for q in range(q0 + one, q1):
                 j = np.uint64(Ri[q])
                 j3 = three * j
                 q3 = three * q
                 k0, k1, k2 = X[q3], X[q3 + one], X[q3 + two]
-                acc += k0 * T[j3] + k1 * T[j3 + one] + k2 * T[j3 + two]
-                res[j] += k0 * s0 + k1 * s1 + k2 * s2
-            res[r] = acc
+                kacc += k0 * T[j3]
+                acc += k1 * T[j3 + one] + k2 * T[j3 + two]
+                kr[j] += k0 * s0
+                res[j] += k1 * s1 + k2 * s2
+            res[r] = acc + kacc
         return
     for r in range(n):
         acc = res[r]
+        kacc = 0.0
         for q in range(np.uint64(Rp[r]), np.uint64(Rp[r + 1])):
             j3 = three * np.uint64(Ri[q])
             q3 = three * q
-            acc += X[q3] * T[j3] + X[q3 + one] * T[j3 + one] + X[q3 + two] * T[j3 + two]
-        res[r] = acc
+            kacc += X[q3] * T[j3]
+            acc += X[q3 + one] * T[j3 + one] + X[q3 + two] * T[j3 + two]
+        res[r] = acc + kacc
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -385,6 +404,7 @@ def steps_on(S, P, ws, j0, count, F, Rp, Ri, X3, sym, iperm, c, loads, fdofs, fw
     nc = D.shape[0]
     w = D.shape[1] - 1
     res, y, work = ws[0], ws[1], ws[2]
+    kr = np.zeros(n)  # the residual's room for the stiffness's share, left zero by each pass
     has_loads = loads.shape[0] > 0
     nf = fdofs.shape[1]
     slots = np.empty((nc, w), dtype=np.int64)
@@ -426,7 +446,7 @@ def steps_on(S, P, ws, j0, count, F, Rp, Ri, X3, sym, iperm, c, loads, fdofs, fw
             d = fdofs[j, i]
             if d < n:
                 res[d] += fw[j, i]
-        _residual_into(res, Rp, Ri, X3, sym, S)
+        _residual_into(res, Rp, Ri, X3, sym, S, kr)
         if nc == 0:
             _solve_onto_state(kind, perm, Lp, Li, Lx, dinv, cbT, iperm, res, work, S, c, a0,
                               a1)
