@@ -223,8 +223,9 @@ def _residual_into(res, Rp, Ri, X3, sym, S, kr):  # pragma: no cover - compiled
     """``res += V v + A a - K u`` (:func:`newmark_residual`'s pass over the union pattern)
     with the state read from ``S``, the interleaved ``(-u, v, a)`` of each DOF, and ``kr``
     ``(n,)`` the room of the stiffness's share in the symmetric form: zeros, which it leaves
-    zero (each entry is cleared once read, so no pass of its own clears it: 1.15 against 1.2-1.3
-    times round 19's pass, ``benchmarks/step_passes.py``).
+    zero (each entry is cleared once read, so that no pass of its own clears it: measured 1.15
+    times the pass that summed the three products together where a clearing pass made it 1.3;
+    ``benchmarks/step_passes.py``, inlined in a loop, has 1.2-1.3).
 
     The products of ``K`` are summed apart from the others and added to them last, when
     they have cancelled: ``K u`` is a sum of terms far larger than itself (a 2 mm beam
@@ -379,7 +380,7 @@ def fused_steps(j0, count, F, Rp, Ri, X3, sym, iperm, u, v, a, c, loads, fdofs, 
     S = _interleave(u, v, a)
     P = np.zeros(D.shape[0])
     done, status, clock = steps_on(
-        S, P, np.empty((3, u.shape[0])), j0, count, F, Rp, Ri, X3, sym, iperm, c, loads,
+        S, P, np.zeros((4, u.shape[0])), j0, count, F, Rp, Ri, X3, sym, iperm, c, loads,
         fdofs, fw,
         kind, perm, Lp, Li, Lx, dinv, cbT, D_all, N_all, dN_all, r_all, dr_all, D, Hw, Pw,
         speed, c_over, k_over, inv_kappa, has_damper, G, slot_of, stamp, clock, Gs, D_last,
@@ -397,14 +398,14 @@ def steps_on(S, P, ws, j0, count, F, Rp, Ri, X3, sym, iperm, c, loads, fdofs, fw
              rec, U, V, Aout, wrec, Wout, Pout, row0,
              Kp, Ki, Kxc, Cp, Ci, Cxc, q, n_acc):  # pragma: no cover - compiled
     """:func:`fused_steps` on the interleaved state ``S = (-u, v, a)`` ``(n, 3)``, advanced in
-    place, with the contact forces written into ``P`` ``(n_c,)`` and ``ws`` ``(3, n)`` the
-    room of the right-hand side and the solves (its content is not read): a step allocates
-    nothing but the contact solve's. Returns ``(done, status, clock)``."""
+    place, with the contact forces written into ``P`` ``(n_c,)`` and ``ws`` ``(4, n)`` the
+    room of the right-hand side and the solves (rows 0 to 2: their content is not read) and of
+    the residual's stiffness share (row 3: zeros, left zero, :func:`_residual_into`): a step
+    allocates nothing but the contact solve's. Returns ``(done, status, clock)``."""
     n = S.shape[0]
     nc = D.shape[0]
     w = D.shape[1] - 1
-    res, y, work = ws[0], ws[1], ws[2]
-    kr = np.zeros(n)  # the residual's room for the stiffness's share, left zero by each pass
+    res, y, work, kr = ws[0], ws[1], ws[2], ws[3]
     has_loads = loads.shape[0] > 0
     nf = fdofs.shape[1]
     slots = np.empty((nc, w), dtype=np.int64)
@@ -704,7 +705,7 @@ def mts_windows(count, j0, m, fA, fc, fB, fclock, fC, uF, vF, aF, rows_f,
     # both states interleaved for the whole call (steps_on), C's recorded DOFs kept at the
     # window's start for the interpolation
     SF, SC = _interleave(uF, vF, aF), _interleave(uC, vC, aC)
-    ws_f, ws_c = np.empty((3, nF)), np.empty((3, nC))
+    ws_f, ws_c = np.zeros((4, nF)), np.zeros((4, nC))
     P, P_c = np.zeros(Pf.shape[1]), np.zeros(0)
     c_u, c_v, c_a = np.empty(cidx.shape[0]), np.empty(cidx.shape[0]), np.empty(cidx.shape[0])
     w_u, w_v = np.empty(wcidx.shape[0]), np.empty(wcidx.shape[0])
