@@ -181,7 +181,8 @@ def test_the_stiffness_products_are_summed_apart_from_the_inertia_and_damping_te
     floating point, and ``K u = 0`` exactly; the mass and damping terms random, of order 1e4.
     The residual must then be ``F - M pa - C pv`` to round-off at its own scale. Summed with
     the stiffness's products, the mass terms are rounded to the last place of partial sums of
-    some 2**38 (6e-5, 4e-9 of them): the rounding that put a coherent load on a 10,000-element
+    some 2**38 (6e-5; measured with those sums: 4.5e-5 and 5.6e-5, 1e-9 of the residual, in
+    the two forms below): the rounding that put a coherent load on a 10,000-element
     beam (``docs/method.md``, "Rounding in the residual"). Symmetric (the upper triangle, the
     mirrors scattered) and general (``C`` slightly asymmetric): it would catch either branch
     summing ``K``'s products, or scattering its mirrors, with the others."""
