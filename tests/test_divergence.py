@@ -104,6 +104,34 @@ def test_warning_for_a_step_longer_than_a_tenth_of_the_shortest_period() -> None
                 if "shortest period" in m]
 
 
+def test_warning_for_an_ill_conditioned_step() -> None:
+    """A 20 m beam of 2,000 elements (1 cm): its rotations' stiffness over their inertia,
+    ``(8 EI / h) beta dt^2 / (8 m h^3 / 420)`` = 1.17e17 dt^2 (the Hermite element's diagonal
+    entries), is 1.2e13 at dt = 1e-2 (a warning) and 1.2e11 at 1e-3 (none). The warning
+    alone is asked for: the system is built, not run (``checks.suspicious_input``). It would
+    catch the ratio inverted, ``dt`` not squared, the bound's comparison reversed."""
+    from ttbs.checks import _conditioning_warnings
+    from ttbs.model.system import build_system
+
+    def msgs(dt: float) -> list[str]:
+        case = load_case({
+            "train": {"speed": 80.0, "head": 0.0, "vehicles": [
+                {"type": "moving-force", "axles": [{"offset": 0.0, "load": 1e5}],
+                 "length": 1.0}]},
+            "bridge": {"model": "beam", "spans": [20.0], "EI": 3.777e11, "mass": 33900.0,
+                       "elements_per_span": 2000},
+            "solver": {"method": "uts", "dt": dt, "t_end": 0.3}})
+        return _conditioning_warnings(build_system(case))
+
+    assert msgs(1e-2) == [
+        "the step's effective matrix is ill-conditioned: a DOF's stiffness is 1.2e+13 times "
+        "its inertia M / (beta dt^2) at the step of 0.01 s (at most 1e+12: elements of "
+        "millimetres?); each solve's rounding, that ratio times 1.1e-16, accumulates over the "
+        "run (a 20 m beam of 1 mm elements under 1e-4 s: 7 % of the peak); coarsen the mesh "
+        "or lower solver.dt"]
+    assert msgs(1e-3) == []
+
+
 def test_warning_for_a_probe_at_a_support_and_every_beyond_the_run() -> None:
     case = load_case(SMALL).with_updates({
         "solver.dt": 5e-4, "output.every": 1000,

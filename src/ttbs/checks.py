@@ -27,6 +27,9 @@ ORDERS = 1e6
 """Neighbouring masses or stiffnesses further apart than this ratio get a warning."""
 MEMORY_SHARE = 0.9
 """Share of the available memory a run may plan to use."""
+STIFF_OVER_INERTIA = 1e12
+"""A DOF's stiffness over its Newmark inertia ``K_ii beta dt^2 / M_ii`` beyond which the step's
+effective matrix gets a warning (``docs/method.md``, "Rounding in the residual")."""
 
 
 # --------------------------------------------------------------------------- warnings
@@ -42,6 +45,7 @@ def suspicious_input(system: Any) -> list[str]:
     case = system.case
     out: list[str] = []
     out += _step_warnings(system)
+    out += _conditioning_warnings(system)
     out += _train_warnings(case)
     out += _probe_warnings(system)
     out += _order_warnings(case)
@@ -81,6 +85,33 @@ def _step_warnings(system: Any) -> list[str]:
                    f"{n_steps:.0f} steps: the time histories keep only t = 0 (the peaks are "
                    "still taken at every step)")
     return out
+
+
+def _conditioning_warnings(system: Any) -> list[str]:
+    """The largest ratio of a DOF's stiffness to its inertia in the step's effective matrix,
+    ``K_ii / (M_ii / (beta dt^2))`` over the DOFs with mass (unchanged by the DOF's unit, and
+    close to the condition number of ``K + a0 M``), with MTS's coarse step ``ratio x dt`` (an
+    upper bound for the fine DOFs). Each solve's relative rounding is about that ratio times
+    1.1e-16, and it accumulates over the run: on a 20 m beam under 1e-4 s, 7.3e11 at 2 mm
+    elements (1.7e-3 of the peak off the modal series) and 1.2e13 at 1 mm (7e-2). Engineering
+    models stay far below (the embedded cases: 0.7 to 55)."""
+    import scipy.sparse as sp
+
+    s = system.case.solver
+    step = float(s.dt) * (int(s.ratio) if s.method == "mts" else 1)
+    k = sp.csr_matrix(system.K).diagonal()
+    m = sp.csr_matrix(system.M).diagonal()
+    has = m > 0
+    if not has.any():
+        return []
+    worst = float(np.max(k[has] * (float(s.beta) * step * step) / m[has]))
+    if worst <= STIFF_OVER_INERTIA:
+        return []
+    return [f"the step's effective matrix is ill-conditioned: a DOF's stiffness is {worst:.1e} "
+            f"times its inertia M / (beta dt^2) at the step of {step:g} s (at most "
+            f"{STIFF_OVER_INERTIA:.0e}: elements of millimetres?); each solve's rounding, that "
+            "ratio times 1.1e-16, accumulates over the run (a 20 m beam of 1 mm elements under "
+            "1e-4 s: 7 % of the peak); coarsen the mesh or lower solver.dt"]
 
 
 def _train_warnings(case: Any) -> list[str]:
