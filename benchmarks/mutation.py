@@ -59,6 +59,7 @@ MODULES: dict[str, tuple[str, list[str]]] = {
         "tests/core/test_track_mesh.py"]),
     "irregularity": ("src/ttbs/excitation/irregularity.py", [
         "tests/test_irregularity.py", "tests/analytical/test_vehicle10.py"]),
+    "checks": ("src/ttbs/checks.py", ["tests/test_divergence.py", "tests/test_checks.py"]),
     "spectra": ("src/ttbs/excitation/spectra.py", [
         "tests/test_irregularity.py", "tests/test_spectra.py"]),
     "lines": ("src/ttbs/fem/lines.py", [

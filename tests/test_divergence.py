@@ -132,6 +132,31 @@ def test_warning_for_an_ill_conditioned_step() -> None:
     assert msgs(1e-3) == []
 
 
+def test_the_conditioning_warning_at_its_edges() -> None:
+    """The bound itself (a ratio of exactly 1e12: no warning; the next float above: one), a DOF
+    without mass (its stiffness over no inertia is not counted: no warning for a massless
+    DOF), and MTS's coarse step (``ratio x dt``: the same matrices warn under MTS at ratio 10
+    and not under UTS). A stand-in system of three DOFs (``beta dt^2 = 1``); it would catch
+    ``<`` for ``<=``, the massless DOFs counted, the coarse step not taken."""
+    from types import SimpleNamespace
+
+    import numpy as np
+    import scipy.sparse as sp
+
+    from ttbs.checks import _conditioning_warnings
+
+    def system(k0: float, method: str = "uts", ratio: int = 1, dt: float = 2.0) -> object:
+        solver = SimpleNamespace(dt=dt, beta=0.25, method=method, ratio=ratio)
+        K = sp.diags([k0, 5.0, 1e30])  # the last DOF has no mass
+        M = sp.diags([1.0, 1.0, 0.0])
+        return SimpleNamespace(case=SimpleNamespace(solver=solver), K=K, M=M)
+
+    assert _conditioning_warnings(system(1e12)) == []
+    assert len(_conditioning_warnings(system(float(np.nextafter(1e12, 2e12))))) == 1
+    assert _conditioning_warnings(system(1e13, dt=0.2)) == []  # beta dt^2 = 0.01: 1e11
+    assert len(_conditioning_warnings(system(1e13, "mts", 10, dt=0.2))) == 1  # 1e13
+
+
 def test_warning_for_a_probe_at_a_support_and_every_beyond_the_run() -> None:
     case = load_case(SMALL).with_updates({
         "solver.dt": 5e-4, "output.every": 1000,
