@@ -67,8 +67,9 @@ TOL = 1e-3
 TOL_FINE = 3e-3
 """The same from 10,000 elements (2 mm): Newmark's own solution is 9.9e-4 from the series there
 (with the residual in extended precision: the force crosses four elements a step), and each
-code's factor adds its rounding (a relative error near 1e-6 a solve, ``cond(S0)`` times the
-rounding unit) on top: 5e-4 between the band and SuperLU (``docs/performance.md``)."""
+code's factor adds its rounding on top (measured 1e-6 of a solve; 5e-4 on the run between the
+band and SuperLU, ``docs/performance.md``): some 1.5e-3 in all, doubled for what differs
+between codes and machines. OpenSees measures 2.8e-3 against it, ttbs 1.7e-3."""
 
 
 def tolerance(n_el: int) -> float:

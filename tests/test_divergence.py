@@ -126,7 +126,7 @@ def test_warning_for_an_ill_conditioned_step() -> None:
     assert msgs(1e-2) == [
         "the step's effective matrix is ill-conditioned: a DOF's stiffness is 1.2e+13 times "
         "its inertia M / (beta dt^2) at the step of 0.01 s (at most 1e+12: elements of "
-        "millimetres?); each solve's rounding, that ratio times 1.1e-16, accumulates over the "
+        "millimetres?); each solve's rounding grows with that ratio and accumulates over the "
         "run (a 20 m beam of 1 mm elements under 1e-4 s: 7 % of the peak); coarsen the mesh "
         "or lower solver.dt"]
     assert msgs(1e-3) == []
@@ -135,9 +135,11 @@ def test_warning_for_an_ill_conditioned_step() -> None:
 def test_the_conditioning_warning_at_its_edges() -> None:
     """The bound itself (a ratio of exactly 1e12: no warning; the next float above: one), a DOF
     without mass (its stiffness over no inertia is not counted: no warning for a massless
-    DOF), and MTS's coarse step (``ratio x dt``: the same matrices warn under MTS at ratio 10
-    and not under UTS). A stand-in system of three DOFs (``beta dt^2 = 1``); it would catch
-    ``<`` for ``<=``, the massless DOFs counted, the coarse step not taken."""
+    DOF), MTS's coarse step (``ratio x dt``: the same matrices warn under MTS at ratio 10 and
+    not under UTS, and the message names ``solver.ratio``) and the damping's share ``a1 C_ii``
+    (``gamma dt C_ii / M_ii``). A stand-in system of three DOFs (``beta dt^2 = 1``); it would
+    catch ``<`` for ``<=``, the massless DOFs counted, the coarse step not taken, the damping
+    left out or weighted wrong."""
     from types import SimpleNamespace
 
     import numpy as np
@@ -145,16 +147,23 @@ def test_the_conditioning_warning_at_its_edges() -> None:
 
     from ttbs.checks import _conditioning_warnings
 
-    def system(k0: float, method: str = "uts", ratio: int = 1, dt: float = 2.0) -> object:
-        solver = SimpleNamespace(dt=dt, beta=0.25, method=method, ratio=ratio)
+    def system(k0: float, method: str = "uts", ratio: int = 1, dt: float = 2.0,
+               c0: float = 0.0) -> object:
+        solver = SimpleNamespace(dt=dt, beta=0.25, gamma=0.5, method=method, ratio=ratio)
         K = sp.diags([k0, 5.0, 1e30])  # the last DOF has no mass
+        C = sp.diags([c0, 0.0, 1e30])
         M = sp.diags([1.0, 1.0, 0.0])
-        return SimpleNamespace(case=SimpleNamespace(solver=solver), K=K, M=M)
+        return SimpleNamespace(case=SimpleNamespace(solver=solver), K=K, C=C, M=M)
 
     assert _conditioning_warnings(system(1e12)) == []
     assert len(_conditioning_warnings(system(float(np.nextafter(1e12, 2e12))))) == 1
     assert _conditioning_warnings(system(1e13, dt=0.2)) == []  # beta dt^2 = 0.01: 1e11
-    assert len(_conditioning_warnings(system(1e13, "mts", 10, dt=0.2))) == 1  # 1e13
+    mts = _conditioning_warnings(system(1e13, "mts", 10, dt=0.2))  # 1e13
+    assert len(mts) == 1 and mts[0].endswith("coarsen the mesh or lower solver.dt or "
+                                             "solver.ratio")
+    # the damping's share: gamma dt C_ii / M_ii = 0.5 * 2 * c0 (with K's 1e11 below the bound)
+    assert _conditioning_warnings(system(1e11, c0=0.9e12)) == []
+    assert len(_conditioning_warnings(system(1e11, c0=1.0e12))) == 1
 
 
 def test_warning_for_a_probe_at_a_support_and_every_beyond_the_run() -> None:

@@ -88,30 +88,37 @@ def _step_warnings(system: Any) -> list[str]:
 
 
 def _conditioning_warnings(system: Any) -> list[str]:
-    """The largest ratio of a DOF's stiffness to its inertia in the step's effective matrix,
-    ``K_ii / (M_ii / (beta dt^2))`` over the DOFs with mass (unchanged by the DOF's unit, and
-    close to the condition number of ``K + a0 M``), with MTS's coarse step ``ratio x dt`` (an
-    upper bound for the fine DOFs). Each solve's relative rounding is about that ratio times
-    1.1e-16, and it accumulates over the run: on a 20 m beam under 1e-4 s, 7.3e11 at 2 mm
-    elements (1.7e-3 of the peak off the modal series) and 1.2e13 at 1 mm (7e-2). Engineering
-    models stay far below (the embedded cases: 0.7 to 55)."""
+    """The largest ratio of a DOF's stiffness to its inertia in the step's effective matrix
+    ``K + a0 M + a1 C``: ``(K_ii + a1 C_ii) / (a0 M_ii)`` over the DOFs with mass, ``a0 = 1 /
+    (beta dt^2)``, ``a1 = gamma / (beta dt)`` (unchanged by the DOF's unit; 2.5 times the
+    condition number of ``K + a0 M`` on the beam below), with MTS's coarse step ``ratio x dt``
+    (an upper bound for the fine DOFs, which step at ``dt``). Each solve's rounding grows with
+    it, and accumulates over the run: on a 20 m beam under 1e-4 s without damping, 7.3e11 at
+    2 mm elements (1.7e-3 of the peak off the modal series) and 1.2e13 at 1 mm (7e-2); with
+    stiffness-proportional damping the ratio is larger (``1 + gamma beta_R / (beta dt)``
+    times), and so is the error. Engineering models stay far below (the embedded cases: 2.5
+    to 1,150, MTS's at the coarse step)."""
     import scipy.sparse as sp
 
     s = system.case.solver
-    step = float(s.dt) * (int(s.ratio) if s.method == "mts" else 1)
+    mts = s.method == "mts"
+    step = float(s.dt) * (int(s.ratio) if mts else 1)
+    beta, gamma = float(s.beta), float(s.gamma)
     k = sp.csr_matrix(system.K).diagonal()
+    c = sp.csr_matrix(system.C).diagonal()
     m = sp.csr_matrix(system.M).diagonal()
     has = m > 0
     if not has.any():
         return []
-    worst = float(np.max(k[has] * (float(s.beta) * step * step) / m[has]))
+    worst = float(np.max((k[has] * (beta * step * step) + c[has] * (gamma * step)) / m[has]))
     if worst <= STIFF_OVER_INERTIA:
         return []
+    lower = "solver.dt or solver.ratio" if mts else "solver.dt"
     return [f"the step's effective matrix is ill-conditioned: a DOF's stiffness is {worst:.1e} "
             f"times its inertia M / (beta dt^2) at the step of {step:g} s (at most "
-            f"{STIFF_OVER_INERTIA:.0e}: elements of millimetres?); each solve's rounding, that "
-            "ratio times 1.1e-16, accumulates over the run (a 20 m beam of 1 mm elements under "
-            "1e-4 s: 7 % of the peak); coarsen the mesh or lower solver.dt"]
+            f"{STIFF_OVER_INERTIA:.0e}: elements of millimetres?); each solve's rounding grows "
+            "with that ratio and accumulates over the run (a 20 m beam of 1 mm elements under "
+            f"1e-4 s: 7 % of the peak); coarsen the mesh or lower {lower}"]
 
 
 def _train_warnings(case: Any) -> list[str]:

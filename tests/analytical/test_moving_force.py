@@ -83,7 +83,7 @@ def test_damped_response_against_modal_series() -> None:
 @pytest.mark.parametrize(("n_el", "tol"), [(5000, 1e-3), (10000, 3e-3)])
 def test_a_fine_mesh_keeps_its_accuracy(n_el: int, tol: float) -> None:
     """A moving force on a 20 m beam of 5,000 and 10,000 elements (4 and 2 mm: the effective
-    matrix ``K + a0 M`` has a condition number near 1e11 and 1e12) against the modal series,
+    matrix ``K + a0 M`` has a condition number of 1.8e10 and 3.0e11) against the modal series,
     3,000 steps. Measured: 3.7e-4 and 1.3e-3 of the peak (1.4e-4 at 1,000 elements).
 
     - The step in its incremental form: the total form (``S0 u1 = F - M ap``, a right-hand
@@ -92,11 +92,13 @@ def test_a_fine_mesh_keeps_its_accuracy(n_el: int, tol: float) -> None:
       in the residual"): summed with the inertia terms, they put a coherent load on the beam
       and the 10,000 elements' error was 0.26 of the peak (measured, on the AMD machine of
       ``docs/performance.md``; it was 3.1e-3 on another).
-    - 3e-3 at 10,000 elements is the series' distance from Newmark's solution there, not a
-      margin for round-off: with the residual in extended precision (and SuperLU's factor)
-      it is 9.9e-4 over 4,000 steps (the force crosses four elements a step), and the
-      factor's own rounding (its relative error ``cond(S0) u`` of 1e-6 a solve, the band
-      against SuperLU) moves it by 5e-4."""
+    - 3e-3 at 10,000 elements, where 1e-3 would be below what exact sums give: with the
+      residual in extended precision (and SuperLU's factor) Newmark's solution is 9.9e-4 off
+      the series over 4,000 steps (the force crosses four elements a step), and the factor's
+      own rounding (measured 1e-6 of a solve, the band against SuperLU) moves it by 5e-4,
+      which differs between machines (OpenBLAS's kernels); 3e-3 keeps room for that. The
+      sharp guard of the residual's rounding is ``core/test_kernels.py``'s exact-integer
+      test; this one checks what users see."""
     L, EI, m, P, v, dt, n = 20.0, 3.777e11, 33900.0, 170e3, 300 / 3.6, 1e-4, 3000
     case = {"train": {"speed": v, "head": 0.0, "vehicles": [
                 {"type": "moving-force", "axles": [{"offset": 0.0, "load": P}], "length": 1.0}]},
