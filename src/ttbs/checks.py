@@ -28,8 +28,8 @@ ORDERS = 1e6
 MEMORY_SHARE = 0.9
 """Share of the available memory a run may plan to use."""
 STIFF_OVER_INERTIA = 1e12
-"""A DOF's stiffness over its Newmark inertia ``K_ii beta dt^2 / M_ii`` beyond which the step's
-effective matrix gets a warning (``docs/method.md``, "Rounding in the residual")."""
+"""A DOF's stiffness over its Newmark inertia, ``(K_ii + a1 C_ii) / (a0 M_ii)``, beyond which the
+step's effective matrix gets a warning (``docs/method.md``, "Rounding in the residual")."""
 
 
 # --------------------------------------------------------------------------- warnings
