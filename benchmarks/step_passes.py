@@ -28,6 +28,12 @@ Round 20: the residual as ``kernels._residual_into`` sums it now, the stiffness'
 apart from the others (they were rounded together, ``docs/method.md``, "Rounding in the
 residual"), against round 18's form.
 
+Round 21, an experiment not adopted: the residual of the momentum form of the average
+acceleration rule (``r1 = F2 + F1 - 2 K u1 + (4/dt) M v1``, the step's equilibrium put for
+``M a1``: two values an entry, ``K`` and ``M``, and two a DOF) against today's three
+(``docs/performance.md``, "Why 1.5 cannot be met"). It times the pass only: the values are
+``K`` and ``V`` of today's arrays, so its sums are not today's residual.
+
 Each pair is also checked to give the same numbers (the residual of round 18, the predicted
 load and the substitutions to the last bit; round 20's residual, the update and the steps to
 round-off). The figures are in ``docs/performance.md`` (rounds 18 to 20).
@@ -92,6 +98,47 @@ def _residual_mixed(res, Rp, Ri, X3, S):
             acc += k0 * T[j3] + k1 * T[j3 + one] + k2 * T[j3 + two]
             res[j] += k0 * s0 + k1 * s1 + k2 * s2
         res[r] = acc
+
+
+@njit(cache=False)
+def _residual_two(res, Rp, Ri, X2, S, kr):
+    """The symmetric pass of the momentum form: two values an entry (``K`` apart, as
+    ``kernels._residual_into`` sums it) and two a DOF."""
+    X = X2.reshape(X2.size)
+    T = S.reshape(S.size)
+    one, two = np.uint64(1), np.uint64(2)
+    for r in range(res.shape[0]):
+        r2 = two * np.uint64(r)
+        s0, s1 = T[r2], T[r2 + one]
+        q0 = np.uint64(Rp[r])
+        q1 = np.uint64(Rp[r + 1])
+        acc = res[r]
+        kacc = kr[r]
+        kr[r] = 0.0
+        if q0 < q1:
+            d = two * q0
+            kacc += X[d] * s0
+            acc += X[d + one] * s1
+        for q in range(q0 + one, q1):
+            j = np.uint64(Ri[q])
+            j2 = two * j
+            q2 = two * q
+            k0, k1 = X[q2], X[q2 + one]
+            kacc += k0 * T[j2]
+            acc += k1 * T[j2 + one]
+            kr[j] += k0 * s0
+            res[j] += k1 * s1
+        res[r] = acc + kacc
+
+
+@njit(cache=False)
+def _two_loop(F, Rp, Ri, X2, S, count):
+    res = np.empty(F.shape[0])
+    kr = np.zeros(F.shape[0])
+    for _ in range(count):
+        res[:] = F
+        _residual_two(res, Rp, Ri, X2, S, kr)
+    return res
 
 
 @njit(cache=False)
@@ -303,6 +350,12 @@ def main() -> None:
                   (_residual_loop, (1, F, Rp, Ri, X3, sym, S)), 5000, args.rounds)
             _pair("round 20: K's share apart", (_residual_loop, (1, F, Rp, Ri, X3, sym, S)),
                   (_residual_loop, (2, F, Rp, Ri, X3, sym, S)), 5000, args.rounds)
+            X2, S2 = np.ascontiguousarray(X3[:, :2]), np.ascontiguousarray(S[:, :2])
+            r3 = _residual_loop(2, F, Rp, Ri, X2 @ np.eye(2, 3), sym, S2 @ np.eye(2, 3), 1)
+            assert np.abs(_two_loop(F, Rp, Ri, X2, S2, 1) - r3).max() <= 1e-13 * np.abs(r3).max()
+            _pair("round 21 (not adopted): two values", (_residual_loop, (2, F, Rp, Ri, X3, sym,
+                                                                           S)),
+                  (_two_loop, (F, Rp, Ri, X2, S2)), 5000, args.rounds)
         cmp = st.factor.compiled
         if cmp is None:
             continue
