@@ -22,7 +22,11 @@ A solve is the compiled substitutions timed in a compiled loop. The floor of a s
 contacts is two solves plus the contact solve (the module docstring
 of ``ttbs.integrate.contact``): the capacitance ``W^T S0^-1 H`` from the cached blocks of
 ``S0^-1`` and the ``n_c x n_c`` dense solve, both timed here in a compiled loop; without
-contacts one solve. The target is 1.5 times the floor. The steps are timed as the runs take
+contacts one solve. The target is 1.5 times the floor. Each step's residual (one pass over
+the upper triangle of ``K, M, C``, ``kernels._residual_into``) is timed the same way and
+printed beside it, with the step against the floor and the residual together: a step must
+form its residual, and where the factor fills little that pass alone reads more than the
+solve (``docs/performance.md``, "Why 1.5 cannot be met"). The steps are timed as the runs take
 them: UTS from whole runs (after one run that loads the compiled kernels), MTS's fine steps
 ``ratio`` at a time through ``Stepper.run_steps`` with an interface load.
 
@@ -115,6 +119,29 @@ def step_loop(stepper, count: int, per_call: int) -> float:
 
 
 @njit(cache=False)
+def _residual_loop(F, Rp, Ri, X3, sym, S, count):
+    res = np.empty(F.shape[0])
+    kr = np.zeros(F.shape[0])
+    for _ in range(count):
+        res[:] = F
+        kernels._residual_into(res, Rp, Ri, X3, sym, S, kr)
+    return res
+
+
+def residual_time(stepper, count: int) -> float:
+    """One residual of ``stepper`` (:func:`kernels._residual_into` on its arrays, from a random
+    interleaved state) in a compiled loop."""
+    S = np.random.default_rng(2).normal(size=(stepper.n, 3))
+    args = (stepper._F, *stepper._R, S)
+    _residual_loop(*args, 1)
+
+    def run() -> int:
+        _residual_loop(*args, count)
+        return count
+    return best_of(run)
+
+
+@njit(cache=False)
 def _contact_loop(G, slots, changed, Gs, W, Hw, A_vehicle, inv_kappa, rhs, count):
     x = rhs
     for _ in range(count):
@@ -192,8 +219,9 @@ def main() -> None:
         step = run_uts()
         solve = solve_time(uts.factor, system.n, args.steps)
         floor, ctime = floor_of(uts.stepper, solve)
+        res = residual_time(uts.stepper, args.steps)
         return {"step": step, "solve": solve, "contact": ctime, "floor": floor,
-                "ratio": step / floor}
+                "ratio": step / floor, "res": res, "with_res": step / (floor + res)}
     u, spread = _median_round(_rounds(uts_round, args.rounds), "ratio")
     print(f"case {case.name!r}: {system.n} DOFs, {uts.contact.nc} contacts, "
           f"{len(system.force_offset)} moving forces, factor {uts.stepper.factor_info()['kind']}"
@@ -201,6 +229,8 @@ def main() -> None:
     print(f"UTS  one step : {u['step'] * 1e6:9.1f} us   one solve {u['solve'] * 1e6:8.1f} us   "
           f"contact solve {u['contact'] * 1e6:6.1f} us   floor {u['floor'] * 1e6:7.1f} us   "
           f"step/floor {u['ratio']:5.2f}   ({spread})")
+    print(f"     residual : {u['res'] * 1e6:9.1f} us   step/(floor + residual) "
+          f"{u['with_res']:5.2f}")
     if not args.mts:
         return
     if case.solver.method != "mts":
@@ -225,9 +255,12 @@ def main() -> None:
         cfl, _ = floor_of(mts.coarse, cs)
         fine = step_loop(mts.fine, args.steps, m)
         in_run = (window - coarse) / m  # a fine step's share of a whole window
+        fr = residual_time(mts.fine, args.steps)
+        cr = residual_time(mts.coarse, n_c)
         return {"window": window, "coarse": coarse, "fs": fs, "cs": cs, "ffl": ffl,
                 "fct": fct, "cfl": cfl, "fine": fine, "in_run": in_run,
-                "fine_ratio": in_run / ffl, "coarse_ratio": coarse / cfl}
+                "fine_ratio": in_run / ffl, "coarse_ratio": coarse / cfl, "fr": fr, "cr": cr,
+                "fine_res": in_run / (ffl + fr), "coarse_res": coarse / (cfl + cr)}
     out = _rounds(mts_round, args.rounds)
     f, f_spread = _median_round(out, "fine_ratio")
     c, c_spread = _median_round(out, "coarse_ratio")
@@ -242,6 +275,8 @@ def main() -> None:
     print(f"  coarse step: {c['coarse'] * 1e6:9.1f} us   one solve {c['cs'] * 1e6:8.1f} us   "
           f"{'':28s}floor {c['cfl'] * 1e6:7.1f} us   step/floor {c['coarse_ratio']:5.2f}   "
           f"({c_spread})")
+    print(f"  residuals  : fine {f['fr'] * 1e6:.1f} us, coarse {c['cr'] * 1e6:.1f} us   "
+          f"step/(floor + residual): fine {f['fine_res']:5.2f}, coarse {c['coarse_res']:5.2f}")
     print(f"  window     : {f['window'] * 1e6:9.1f} us   ({m} fine steps {m} at a call through "
           f"Stepper.run_steps: {f['fine'] * 1e6:.1f} us each)")
 
