@@ -32,7 +32,21 @@ def test_unknown_key_is_named() -> None:
     assert _err(raw) == "bridge.spns: unknown key of bridge model 'beam' (did you mean 'spans'?)"
     raw = load_case(BASE).raw
     raw["solvr"] = {}
-    assert _err(raw).startswith("solvr: unknown key")
+    assert _err(raw) == ("solvr: unknown key (top-level tables are bridge, contact, "
+                         "irregularity, output, solver, track, train) (did you mean 'solver'?)")
+
+
+def test_a_misspelt_key_alone_is_named_before_the_checks_it_fails() -> None:
+    """A misspelt speed is the only speed: the unknown key is named, not the missing speed."""
+    raw = load_case(BASE).raw
+    raw["train"]["spedd_kmh"] = raw["train"].pop("speed_kmh")
+    assert _err(raw) == "train.spedd_kmh: unknown key (did you mean 'speed_kmh'?)"
+    raw = load_case(BASE).raw
+    raw["train"]["vehicle"] = raw["train"].pop("vehicles")
+    assert _err(raw) == "train.vehicle: unknown key (did you mean 'vehicles'?)"
+    raw = load_case(BASE).raw
+    raw["train"]["zzz"] = 1
+    assert _err(raw) == "train.zzz: unknown key"
 
 
 def test_key_of_an_unselected_model_is_rejected() -> None:

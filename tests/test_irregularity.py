@@ -554,6 +554,21 @@ def test_bad_cross_level(irr, text) -> None:
     assert text in exc.value.message and exc.value.key.startswith("irregularity")
 
 
+@pytest.mark.parametrize("rails", ["independent", "cross-level"])
+def test_a_misspelt_spectrum_is_named_when_the_case_loads(rails) -> None:
+    """The spectrum is checked before the cross-level spectrum that goes with it (a misspelt
+    spectrum with ``rails = "cross-level"`` was reported as ``irregularity.cross_level``)."""
+    import ttbs
+    from ttbs.errors import CaseError
+
+    cfg = {"model": "psd", "spectrum": "german-lo", "rails": rails}
+    with pytest.raises(CaseError) as exc:
+        ttbs.load_case({"train": {"speed_kmh": 300.0, "vehicles": [{"type": "ice3-coach"}]},
+                        "irregularity": cfg})
+    assert exc.value.key == "irregularity.spectrum"
+    assert exc.value.message.startswith("unknown spectrum 'german-lo'; choose one of fra-1, ")
+
+
 # --- the factory's defaults and boundaries, found by mutation testing ----------------------
 
 

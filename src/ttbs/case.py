@@ -12,7 +12,7 @@ from __future__ import annotations
 import difflib
 import math
 import tomllib
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from copy import deepcopy
 from importlib import resources
 from pathlib import Path
@@ -752,8 +752,11 @@ class PsdIrregularity(_Strict):
 
     @model_validator(mode="after")
     def _cross_level(self) -> PsdIrregularity:
+        from ttbs.excitation.irregularity import _unknown_spectrum
         from ttbs.excitation.spectra import CROSS_LEVEL_OF, SPECTRA
 
+        if self.spectrum not in SPECTRA:  # before the cross-level spectrum it would pick
+            raise ValueError(f"spectrum: {_unknown_spectrum(self.spectrum)}")
         if self.cross_level is not None and self.rails != "cross-level":
             raise ValueError('cross_level: only with rails = "cross-level"')
         if self.rails == "cross-level":
@@ -913,16 +916,12 @@ def _validate(model: type[_Strict], data: Any, prefix: str, context: str = "") -
         loc = tuple(err["loc"])
         etype = err["type"]
         if etype == "extra_forbidden":
-            hint = ""
             sub = model
             for part in loc[:-1]:  # the model that holds the unknown key
                 field = sub.model_fields.get(str(part)) if isinstance(part, str) else None
                 ann = getattr(field, "annotation", None)
                 sub = ann if isinstance(ann, type) and issubclass(ann, BaseModel) else sub
-            close = difflib.get_close_matches(str(loc[-1]), list(sub.model_fields), n=1,
-                                            cutoff=0.5)
-            if close:
-                hint = f" (did you mean {close[0]!r}?)"
+            hint = _did_you_mean(str(loc[-1]), sub.model_fields)
             raise CaseError(_fmt_loc(prefix, loc), f"unknown key{context}{hint}") from None
         if etype == "missing":
             raise CaseError(_fmt_loc(prefix, loc), "required key is missing") from None
@@ -940,6 +939,12 @@ def _validate(model: type[_Strict], data: Any, prefix: str, context: str = "") -
             raise CaseError(_fmt_loc(prefix, loc), text) from None
         got = err.get("input")
         raise CaseError(_fmt_loc(prefix, loc), f"{msg.lower()} (got {_short(got)})") from None
+
+
+def _did_you_mean(key: str, names: Iterable[str]) -> str:
+    """`` (did you mean 'x'?)`` for the closest of ``names`` to a misspelt ``key``, or ``""``."""
+    close = difflib.get_close_matches(key, list(names), n=1, cutoff=0.5)
+    return f" (did you mean {close[0]!r}?)" if close else ""
 
 
 def _raise(key: str, message: str) -> Any:
@@ -984,6 +989,10 @@ def _train(raw: Any) -> Train:
     if not isinstance(raw, Mapping):
         raise CaseError("train", "the [train] table is required")
     raw = dict(raw)
+    for key in raw:  # a misspelt key named before the checks it would make fail
+        if key not in Train.model_fields:
+            raise CaseError(f"train.{key}", "unknown key" + _did_you_mean(str(key),
+                                                                          Train.model_fields))
     n_speed = ("speed_kmh" in raw) + ("speed" in raw)
     if n_speed != 1:
         raise CaseError("train.speed_kmh", "give exactly one of train.speed_kmh and train.speed")
@@ -1026,7 +1035,8 @@ class Case:
         for key in raw:
             if key not in known:
                 raise CaseError(str(key), "unknown key (top-level tables are " + ", ".join(
-                    sorted(known - {"name", "description"})) + ")")
+                    sorted(known - {"name", "description"})) + ")" + _did_you_mean(str(key),
+                                                                              known))
         for key in ("name", "description"):
             if key in raw and not isinstance(raw[key], str):
                 raise CaseError(key, f"input should be a string (got {_short(raw[key])})")
