@@ -590,7 +590,8 @@ def _check_piers(piers: Pier | None, n_spans: int, three_d: bool) -> None:
 
 class Section3D(_Strict):
     """A 3D beam section: Iy vertical bending, Iz lateral, J torsion; mass (kg/m) and the
-    polar mass moment (kg m^2/m)."""
+    polar mass moment (kg m^2/m; none: ``mass (Iy + Iz) / A``, the section's own mass spread
+    as its area is, as for piers and ``frame`` sections)."""
 
     E: float = Field(gt=0)
     G: float = Field(gt=0)
@@ -599,7 +600,7 @@ class Section3D(_Strict):
     Iz: float = Field(gt=0)
     J: float = Field(gt=0)
     mass: float = Field(gt=0)
-    mass_polar: float = Field(gt=0)
+    mass_polar: float | None = Field(None, gt=0)
 
 
 class Girder3DBridge(_AnyBridge):

@@ -202,3 +202,45 @@ def test_elastic_bearings_settle_by_the_load_over_their_stiffness() -> None:
     m0, m1 = d0[0] >= 0, d1[0] >= 0
     rx = float(N0[0][m0] @ out[1][d0[0][m0]] - N1[0][m1] @ out[1][d1[0][m1]])
     assert rx == pytest.approx(-(P / 2) * e / (2 * k * b * b), rel=1e-9)
+
+
+def test_a_girder_sections_polar_mass_defaults_to_its_mass_spread_as_its_area() -> None:
+    """``mass_polar`` left out: ``mass (Iy + Iz) / A`` (the mass spread over the section as its
+    area is), element by element from the values at its midpoint. The consistent torsional
+    mass of a linear element is ``Ip h / 6 [[2, 1], [1, 2]]``, so the rx diagonal at an
+    interior node is ``(Ip_left + Ip_right) h / 3``; with ``mass`` linear along the span
+    (stations) each element takes ``mass`` at its midpoint. The torsional frequencies of the
+    uniform girder are the discrete closed form of linear torsion elements,
+    ``omega_j^2 = 6 GJ (1 - cos t) / (Ip h^2 (2 + cos t))``, ``t = j pi / n``."""
+    import scipy.sparse.linalg as spla
+
+    from ttbs.case import Girder3DBridge
+    from ttbs.model.bridges import girder3d_bridge
+    from ttbs.model.bridges3d import classify_modes
+
+    sec = {k: v for k, v in SECTION.items() if k != "mass_polar"}
+    ratio = (sec["Iy"] + sec["Iz"]) / sec["A"]
+    L, n, m0, m1 = 30.0, 6, 30000.0, 36000.0
+    g = Girder3DBridge(spans=(L,), section=sec, elements_per_span=n, stations=(
+        {"x": 0.0, "mass": m0}, {"x": L, "mass": m1}))
+    sub = girder3d_bridge(g, 0.0)
+    h = L / n
+    ip = (m0 + (m1 - m0) * (np.arange(n) + 0.5) / n) * ratio  # each element's, at its middle
+    M = sub.M.tocsr()
+    for i in range(1, n):  # the interior nodes, in x order
+        hit = np.flatnonzero((np.array(sub.rows.kind) == "rx")
+                             & np.isclose(sub.rows.xyz[:, 0], i * h) & (sub.rows.xyz[:, 1] == 0))
+        assert len(hit) == 1
+        assert M[hit[0], hit[0]] == pytest.approx((ip[i - 1] + ip[i]) * h / 3, rel=1e-12)
+
+    n, h = 40, L / 40
+    sub = girder3d_bridge(Girder3DBridge(spans=(L,), section=sec, elements_per_span=n), 0.0)
+    w2, Phi = spla.eigsh(sub.K.tocsc(), k=12, M=sub.M.tocsc(), sigma=0.0)
+    order = np.argsort(w2)
+    f = np.sqrt(w2[order]) / (2 * np.pi)
+    kinds = classify_modes(sub, Phi[:, order])
+    torsion = f[[k == "torsion" for k in kinds]][:2]
+    t = np.arange(1, 3) * np.pi / n
+    Ip = sec["mass"] * ratio
+    disc = np.sqrt(6 * sec["G"] * sec["J"] * (1 - np.cos(t)) / (Ip * h * h * (2 + np.cos(t))))
+    np.testing.assert_allclose(torsion, disc / (2 * np.pi), rtol=1e-9)

@@ -276,6 +276,13 @@ def girder3d_bridge(b: Girder3DBridge, x_start: float) -> Substructure:
     v = _element_values(b, 0.5 * (x1[:, 0] + x2[:, 0]), span, tuple(Section3D.model_fields),
                         secs, x_start)
     ed = table.element_dofs(pairs, six)
+    # mass_polar given nowhere (a section's None is NaN here): mass (Iy + Iz) / A of each
+    # element's own values, as for piers and frame sections
+    v["mass_polar"] = np.where(np.isnan(v["mass_polar"]), v["mass"] * (v["Iy"] + v["Iz"])
+                               / v["A"], v["mass_polar"])
+    for sec in secs:
+        if sec["mass_polar"] is None:
+            sec["mass_polar"] = sec["mass"] * (sec["Iy"] + sec["Iz"]) / sec["A"]
     if b.stations:
         K, M = frame_matrices(x1, x2, [0.0, 0.0, 1.0], v["E"], v["G"], v["A"], v["Iy"],
                               v["Iz"], v["J"], v["mass"], v["mass_polar"])
