@@ -208,6 +208,27 @@ def test_warning_for_a_train_longer_than_the_approach_and_a_stiffness_orders_awa
             ) in msgs
 
 
+def test_warning_for_a_track_window_that_holds_the_whole_track() -> None:
+    """behind + the train + ahead + shift against the track's length (approaches and bridge):
+    70 m of track, a 1 m train; the warning from that length on, none below it."""
+    from ttbs.checks import _window_warnings, suspicious_input
+    from ttbs.model.system import build_system
+
+    raw = load_case(SMALL).raw
+    raw["track"] = {"model": "layered", "approach": [30.0, 30.0],
+                    "window": {"ahead": 30.0, "behind": 30.0, "shift": 9.0}}
+    with warnings.catch_warnings(record=True):
+        warnings.simplefilter("always")
+        msgs = suspicious_input(build_system(load_case(raw)))
+    assert ("track.window holds the whole track: behind + the train + ahead + shift = 70 m "
+            "against the track's 70 m, so it saves nothing and each of its moves rebuilds the "
+            "system; leave track.window out, or make it shorter") in msgs
+    raw["track"]["window"]["shift"] = 8.99
+    assert _window_warnings(load_case(raw)) == []
+    del raw["track"]["window"]
+    assert _window_warnings(load_case(raw)) == []
+
+
 # ------------------------------------------------------------------ resources
 
 

@@ -50,6 +50,7 @@ def suspicious_input(system: Any) -> list[str]:
     out += _probe_warnings(system)
     out += _order_warnings(case)
     out += _track_mass_warnings(case)
+    out += _window_warnings(case)
     for m in out:
         _warn(m)
     return out
@@ -136,6 +137,21 @@ def _train_warnings(case: Any) -> list[str]:
                        "contact forces), inside output.assessment; a longer approach, a train "
                        "behind the track (train.head) or a window starting later")
     return out
+
+
+def _window_warnings(case: Any) -> list[str]:
+    """A track window as long as the track: it holds all of it, so it saves nothing, and its
+    moves rebuild and refactorize the system for nothing."""
+    window = getattr(case.track, "window", None) if case.has_track else None
+    if window is None:
+        return []
+    span = window.behind + case.train_length() + window.ahead + window.shift
+    track = case.structure_length
+    if span < track:
+        return []
+    return [f"track.window holds the whole track: behind + the train + ahead + shift = "
+            f"{span:.4g} m against the track's {track:.4g} m, so it saves nothing and each of "
+            "its moves rebuilds the system; leave track.window out, or make it shorter"]
 
 
 def _track_mass_warnings(case: Any) -> list[str]:
