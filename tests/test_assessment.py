@@ -105,3 +105,52 @@ def test_the_plot_marks_the_bridge_and_leaves_moving_forces_out(tmp_path) -> Non
     assert [p[0] for p in _panels(ds)] == ["displacement", "acceleration"]
     out = plot_result(ds, tmp_path / "f.png")
     assert out.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_the_plot_greys_the_contact_forces_outside_the_assessment_window(tmp_path) -> None:
+    """A wheel running off the track's end onto rigid ground is kicked; the peaks leave those
+    instants out (``output.assessment``), and so does the plot's range: its contact-force
+    axis spans the recorded peaks in the window (``contact_force_min`` to ``_max``) and a tenth
+    of their spread each side, not the kicks. A 3D girder under a centred coach does not
+    twist: that panel is drawn as zero, not as its 1e-17 mrad of round-off; the title names
+    MTS's partition, coupling and ratio and the track window."""
+    import matplotlib.pyplot as plt
+
+    from ttbs.plot import TWIST_ROUND_OFF, result_figure
+
+    case = ttbs.load_case({
+        "train": {"speed_kmh": 300.0, "vehicles": [{"type": "ice3-coach"}]},
+        "track": {"model": "layered3d", "approach": [30.0, 30.0], "window": {}},
+        "bridge": {"model": "girder3d", "spans": [32.0], "mass_includes_track": False,
+                   "section": {"E": 3.45e10, "G": 1.44e10, "A": 8.89, "Iy": 10.95,
+                               "Iz": 95.0, "J": 24.0, "mass": 33900.0}},
+        "solver": {"t_end": 1.3, "method": "mts", "ratio": 2, "coupling": "staggered"}})
+    with pytest.warns(UserWarning, match="track.window holds the whole track"):
+        ds = ttbs.simulate(case).dataset
+    P = ds["contact_force"]
+    assert float(P.max()) > 1.2 * float(ds["contact_force_max"].max())  # the kicks are there
+    fig = result_figure(ds)
+    try:
+        axes = {ax.get_ylabel(): ax for ax in fig.axes}
+        x = (ds.attrs["head"] - ds["wheelset_offset"].values[:, None]
+             + ds.attrs["speed"] * ds["time"].values[None, :])
+        inside = (x >= ds.attrs["assessment_start"]) & (x <= ds.attrs["assessment_end"])
+        lows, highs = [], []
+        for side in ("left", "right"):
+            y = P.sel(side=side).transpose("wheelset", "time").values[inside] * 1e-3
+            lo, hi = float(y.min()), float(y.max())
+            lows.append(lo)
+            highs.append(hi)
+            pad = 0.1 * (hi - lo)
+            assert axes[f"contact force, {side} rail (kN)"].get_ylim() == pytest.approx(
+                (lo - pad, hi + pad), rel=1e-9)
+        # the instants the plot keeps are those of the peaks
+        assert min(lows) == pytest.approx(float(ds["contact_force_min"].min()) * 1e-3, rel=1e-12)
+        assert max(highs) == pytest.approx(float(ds["contact_force_max"].max()) * 1e-3, rel=1e-12)
+        twist = axes["deck twist rx, rotation ry (mrad)"]
+        assert twist.get_ylim() == (-1e3 * TWIST_ROUND_OFF, 1e3 * TWIST_ROUND_OFF)
+        assert fig._suptitle.get_text().startswith(
+            "ttbs: case  (mts bridge/staggered, ratio 2, track window 50 m behind / 50 m "
+            "ahead, dt = 0.0001 s, v = 300.0 km/h)")
+    finally:
+        plt.close(fig)

@@ -12,6 +12,20 @@ import xarray as xr
 def plot_result(ds: xr.Dataset, path: str | Path, max_lines: int = 8) -> Path:
     """Time histories of a result: deck/rail displacement and acceleration at the probes,
     contact forces, car body accelerations. Writes a PNG to ``path``."""
+    import matplotlib.pyplot as plt
+
+    fig = result_figure(ds, max_lines)
+    path = Path(path)
+    fig.savefig(path, dpi=110, format="png")
+    plt.close(fig)
+    return path
+
+
+def result_figure(ds: xr.Dataset, max_lines: int = 8) -> Any:
+    """The figure of :func:`plot_result` (a matplotlib ``Figure``, a panel an axis). The
+    contact forces outside the assessment window (``output.assessment``: a wheel past the
+    track's ends, kicked on rigid ground) are grey and left out of the axis' range; a twist
+    panel whose lines stay below :data:`TWIST_ROUND_OFF` is drawn as zero."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -37,13 +51,32 @@ def plot_result(ds: xr.Dataset, path: str | Path, max_lines: int = 8) -> Path:
         idx = np.arange(ds.sizes[dim]) if dim != "probe" or sel is None else sel
         n = len(idx)
         pick = idx[np.unique(np.linspace(0, n - 1, min(n, max_lines)).astype(int))]
+        inside = _assessed(ds, t) if name == "contact_force" else None
+        seen: list[np.ndarray] = []
         for i in pick:
             lab = str(ds[dim].values[i])
             if dim == "wheelset":
                 lab = f"wheelset {lab}"
             elif dim == "vehicle":
                 lab = f"vehicle {lab}"
-            ax.plot(t, da.isel({dim: i}).values * scale, lw=0.8, label=lab)
+            y = da.isel({dim: i}).values * scale
+            if inside is None:
+                ax.plot(t, y, lw=0.8, label=lab)
+                continue
+            # outside output.assessment (a wheel on rigid ground past the track's ends is
+            # kicked): in grey, and left out of the axis' range
+            ax.plot(t, np.where(inside[i], np.nan, y), lw=0.6, color="0.75", zorder=1)
+            ax.plot(t, np.where(inside[i], y, np.nan), lw=0.8, label=lab, zorder=2)
+            seen.append(y[inside[i]])
+        if name == "twist" and np.nanmax(np.abs(da.isel({dim: pick}).values), initial=0.0
+                                         ) * scale < TWIST_ROUND_OFF:
+            ax.set_ylim(-1e3 * TWIST_ROUND_OFF, 1e3 * TWIST_ROUND_OFF)  # not the 1e-17 noise
+            ax.set_title(f"below {TWIST_ROUND_OFF:g} mrad: zero to round-off (a centred load "
+                         "does not twist the deck)", fontsize=8, loc="right")
+        if inside is not None:
+            _focus(ax, np.concatenate(seen) if seen else np.zeros(0))
+            ax.set_title("grey: outside output.assessment (not in the peaks)", fontsize=8,
+                         loc="right")
         ax.set_ylabel(ylabel)
         ax.grid(True, alpha=0.3)
         if len(pick) > 1 or dim == "probe":
@@ -63,13 +96,43 @@ def plot_result(ds: xr.Dataset, path: str | Path, max_lines: int = 8) -> Path:
     title = ds.attrs.get("case", "").splitlines()
     name = next((ln.split("=", 1)[1].strip().strip('"') for ln in title
                  if ln.startswith("name")), "")
-    fig.suptitle(f"ttbs: {name}  ({ds.attrs.get('method', '')}, dt = {ds.attrs.get('dt', '')} s,"
+    how = str(ds.attrs.get("method", ""))
+    if how == "mts":
+        how += (f" {ds.attrs.get('partition', '')}/{ds.attrs.get('coupling', '')}, ratio "
+                f"{ds.attrs.get('ratio', '')}")
+    if "window_moves" in ds.attrs:
+        how += (f", track window {float(ds.attrs['window_behind']):g} m behind / "
+                f"{float(ds.attrs['window_ahead']):g} m ahead")
+    fig.suptitle(f"ttbs: {name}  ({how}, dt = {ds.attrs.get('dt', '')} s,"
                  f" v = {float(ds.attrs.get('speed', 0)) * 3.6:.1f} km/h)", fontsize=10)
     fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110, format="png")
-    plt.close(fig)
-    return path
+    return fig
+
+
+TWIST_ROUND_OFF = 1e-6
+"""mrad: a twist or rotation panel whose lines all stay below it is drawn as zero."""
+
+
+def _assessed(ds: xr.Dataset, t: np.ndarray) -> np.ndarray | None:
+    """``(wheelset, time)``: each wheelset inside the assessment window (the result's
+    ``assessment_start``, ``assessment_end``) at each instant, as the peaks count it; ``None``
+    when the result does not say."""
+    if not {"assessment_start", "assessment_end", "speed"} <= set(ds.attrs) or (
+            "wheelset_offset" not in ds.coords):
+        return None
+    x = (float(ds.attrs.get("head", 0.0)) - ds["wheelset_offset"].values[:, None]
+         + float(ds.attrs["speed"]) * t[None, :])
+    return (x >= float(ds.attrs["assessment_start"])) & (x <= float(ds.attrs["assessment_end"]))
+
+
+def _focus(ax: Any, y: np.ndarray) -> None:
+    """The axis' range on ``y`` (finite values) with a margin of a tenth of their spread."""
+    y = y[np.isfinite(y)]
+    if y.size == 0:
+        return
+    lo, hi = float(y.min()), float(y.max())
+    pad = 0.1 * (hi - lo) if hi > lo else max(abs(hi), 1.0) * 0.1
+    ax.set_ylim(lo - pad, hi + pad)
 
 
 def _bridge_marks(ds: xr.Dataset) -> list[tuple[float, str]]:
