@@ -125,7 +125,7 @@ def test_the_plot_greys_the_contact_forces_outside_the_assessment_window(tmp_pat
                    "section": {"E": 3.45e10, "G": 1.44e10, "A": 8.89, "Iy": 10.95,
                                "Iz": 95.0, "J": 24.0, "mass": 33900.0}},
         "solver": {"t_end": 1.3, "method": "mts", "ratio": 2, "coupling": "staggered"}})
-    with pytest.warns(UserWarning, match="track.window holds the whole track"):
+    with pytest.warns(UserWarning, match="track.window is as long as the track"):
         ds = ttbs.simulate(case).dataset
     P = ds["contact_force"]
     assert float(P.max()) > 1.2 * float(ds["contact_force_max"].max())  # the kicks are there

@@ -220,3 +220,16 @@ def test_a_span_too_short_to_place_is_refused():
     m and the element stiffness divided by zero) is refused naming the key."""
     with pytest.raises(CaseError, match=r"spans\[0\]: 1e-15 m is shorter than 0\.01 m"):
         load_case("default").with_updates({"bridge.spans": [1e-15, 32.0]})
+
+
+@pytest.mark.parametrize(("model", "approach", "message"), [
+    ("layered", [-30.0, 30.0], "track.approach[0]: must be >= 0 (got -30)"),
+    ("layered3d", [30.0, -1.5], "track.approach[1]: must be >= 0 (got -1.5)"),
+])
+def test_a_negative_approach_is_named_with_its_index_and_value(model, approach, message) -> None:
+    raw = load_case(BASE).raw
+    raw["track"] = {"model": model, "approach": approach}
+    assert _err(raw) == message
+    raw["track"]["approach"] = [0.0, 0.0]
+    raw["output"] = {"probes": [{"name": "p", "x": 5.0}]}
+    assert load_case(raw).track.approach == (0.0, 0.0)  # zero is a track without approaches

@@ -118,3 +118,37 @@ def test_unwritable_output_is_refused_before_the_run(case_file) -> None:
 def test_more_bad_values(case_file, setting, message) -> None:
     code, out = _run(["run", str(case_file), "--set", setting, "--quiet"])
     assert (code, out.strip()) == (2, message)
+
+
+def test_run_says_what_the_track_window_did_and_whose_contact_force_it_prints(tmp_path) -> None:
+    """A 3D run: the contact forces are a wheel's; the window's line gives its moves and its
+    largest system, the result's attributes ``window_moves`` and ``n_dof_window``."""
+    import xarray as xr
+
+    p = tmp_path / "w.toml"
+    p.write_text("""
+[train]
+speed_kmh = 300.0
+vehicles = [{ type = "ice3-coach" }]
+[track]
+model = "layered3d"
+approach = [60.0, 60.0]
+window = { ahead = 15.0, behind = 5.0, shift = 10.0 }
+[bridge]
+model = "girder3d"
+spans = [32.0]
+mass_includes_track = false
+section = { E = 3.45e10, G = 1.44e10, A = 8.89, Iy = 10.95, Iz = 95.0, J = 24.0, mass = 33900.0 }
+[solver]
+t_end = 0.6
+""")
+    out_nc = tmp_path / "w.nc"
+    code, out = _run(["run", str(p), "-o", str(out_nc)])
+    assert code == 0, out
+    with xr.open_dataset(out_nc) as ds:
+        moves, n_win, n = (int(ds.attrs[k]) for k in ("window_moves", "n_dof_window", "n_dof"))
+    assert moves > 1 and n_win < n
+    assert (f"track window: 5 m behind the train to 15 m ahead, moved {moves} times, at most "
+            f"{n_win} of the model's {n} DOFs") in out.splitlines()
+    assert any(ln.startswith("contact force of a wheel (kN): min ") and
+               ln.endswith(", over 4 wheelsets") for ln in out.splitlines())

@@ -220,8 +220,8 @@ def test_warning_for_a_track_window_that_holds_the_whole_track() -> None:
     with warnings.catch_warnings(record=True):
         warnings.simplefilter("always")
         msgs = suspicious_input(build_system(load_case(raw)))
-    assert ("track.window holds the whole track: behind + the train + ahead + shift = 70 m "
-            "against the track's 70 m, so it saves nothing and each of its moves rebuilds the "
+    assert ("track.window is as long as the track: behind + the train + ahead + shift = 70 m "
+            "against the track's 70 m, so it saves little and each of its moves rebuilds the "
             "system; leave track.window out, or make it shorter") in msgs
     raw["track"]["window"]["shift"] = 8.99
     assert _window_warnings(load_case(raw)) == []

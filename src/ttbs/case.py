@@ -333,8 +333,7 @@ class LayeredTrack(_Strict):
                 f"bridge_layers[{len(self.bridge_layers) - 1}].mass: the last bridge layer's "
                 "spring ends on the deck; its mass must be lumped (lump = true) or omitted"
             )
-        if any(a < 0 for a in self.approach):
-            raise ValueError("approach: lengths must be >= 0")
+        _check_approach(self.approach)
         return self
 
 
@@ -401,8 +400,7 @@ class LayeredTrack3D(_Strict):
 
     @model_validator(mode="after")
     def _geometry(self) -> LayeredTrack3D:
-        if any(a < 0 for a in self.approach):
-            raise ValueError("approach: lengths must be >= 0")
+        _check_approach(self.approach)
         if self.sleeper.length <= self.gauge:
             raise ValueError(f"sleeper.length: {self.sleeper.length} m does not reach both "
                              f"rails (gauge {self.gauge} m)")
@@ -482,6 +480,12 @@ class Pier(_Strict):
         """The height of each of the ``n`` interior supports."""
         h = self.height
         return h if isinstance(h, tuple) else (h,) * n
+
+
+def _check_approach(approach: tuple[float, float]) -> None:
+    for i, a in enumerate(approach):
+        if not a >= 0:
+            raise ValueError(f"approach[{i}]: must be >= 0 (got {a:g})")
 
 
 def _check_stations(stations: tuple[dict[str, float], ...], fields: tuple[str, ...],

@@ -140,8 +140,8 @@ def _train_warnings(case: Any) -> list[str]:
 
 
 def _window_warnings(case: Any) -> list[str]:
-    """A track window as long as the track: it holds all of it, so it saves nothing, and its
-    moves rebuild and refactorize the system for nothing."""
+    """A track window as long as the track: it holds all of it once the train is on, so it
+    saves little, and its moves rebuild and refactorize the system for nothing."""
     window = getattr(case.track, "window", None) if case.has_track else None
     if window is None:
         return []
@@ -149,8 +149,8 @@ def _window_warnings(case: Any) -> list[str]:
     track = case.structure_length
     if span < track:
         return []
-    return [f"track.window holds the whole track: behind + the train + ahead + shift = "
-            f"{span:.4g} m against the track's {track:.4g} m, so it saves nothing and each of "
+    return [f"track.window is as long as the track: behind + the train + ahead + shift = "
+            f"{span:.4g} m against the track's {track:.4g} m, so it saves little and each of "
             "its moves rebuilds the system; leave track.window out, or make it shorter"]
 
 

@@ -158,7 +158,9 @@ def _progress(quiet: bool) -> tuple[Any, Any]:
     return update, bar
 
 
-def format_summary(summary: dict[str, Any]) -> str:
+def format_summary(summary: dict[str, Any], per_wheel: bool = False) -> str:
+    """The peaks of :meth:`Result.summary` as ``ttbs run`` prints them; ``per_wheel``: the
+    contact forces are a wheel's (two rails), not a wheelset's."""
     lines = []
     if summary["probes"]:
         wn = max([16] + [len(n) + 8 for n, p in summary["probes"].items()
@@ -179,13 +181,14 @@ def format_summary(summary: dict[str, Any]) -> str:
         fmax = max(w["contact_force_max"] for w in ws.values())
         jmin = min(ws, key=lambda k: ws[k]["contact_force_min"])
         jmax = max(ws, key=lambda k: ws[k]["contact_force_max"])
-        lines.append(f"contact force (kN): min {fmin / 1e3:.2f} (wheelset {jmin}), "
+        what = "contact force of a wheel" if per_wheel else "contact force"
+        lines.append(f"{what} (kN): min {fmin / 1e3:.2f} (wheelset {jmin}), "
                      f"max {fmax / 1e3:.2f} (wheelset {jmax}), over {len(ws)} wheelsets")
     vs = summary["vehicles"]
     if vs:
         j = max(vs, key=lambda k: vs[k]["body_acceleration_max_abs"])
-        lines.append(f"car body acceleration (m/s2): max {vs[j]['body_acceleration_max_abs']:.4f}"
-                     f" (vehicle {j})")
+        lines.append(f"car body acceleration (m/s2, unfiltered): max "
+                     f"{vs[j]['body_acceleration_max_abs']:.4f} (vehicle {j})")
     cl = summary["contact_loss"]
     if "duration" in cl:
         lines.append(f"contact loss: {cl['duration'] * 1e3:.1f} ms ({cl['distance']:.2f} m), the "
@@ -296,7 +299,13 @@ def run(case: str | None, sets: tuple[str, ...], output: str | None, quiet: bool
             line += (f"; MTS: fine {ds.attrs['n_dof_fine']} DOFs, coarse "
                      f"{ds.attrs['n_dof_coarse']} DOFs")
         _say(line)
-    _say(format_summary(result.summary()))
+    if "window_moves" in ds.attrs:
+        moves = int(ds.attrs["window_moves"])
+        _say(f"track window: {float(ds.attrs['window_behind']):g} m behind the train to "
+             f"{float(ds.attrs['window_ahead']):g} m ahead, moved {moves} "
+             f"time{'' if moves == 1 else 's'}, at most {ds.attrs['n_dof_window']} of the "
+             f"model's {ds.attrs['n_dof']} DOFs")
+    _say(format_summary(result.summary(), per_wheel="side" in ds.dims))
     from ttbs.assess import check_result, format_checks
 
     rows = check_result(ds)
