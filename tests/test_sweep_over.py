@@ -241,6 +241,14 @@ def test_envelope_interpolates_each_combination_between_its_own_speeds() -> None
     assert int(ds["run_kind"].sel({"bridge.EI": 1e10, "speed_kmh": 105.0})) == -1
     assert ds["resonance_speed_kmh"].values[1, :2] == pytest.approx(
         [3.6 * 10.0 * 10.0, 3.6 * 10.0 * 10.0 / 2])
+    # the figures' title names the dotted resonance speeds only when one is drawn: here
+    # 3.6 f1 d / n is 360 / n or 180 / n km/h, none within 100-110 km/h and its 1.5 % margin
+    from ttbs.plot import _sweep_title
+
+    assert _sweep_title(ds) == "ttbs sweep: small over bridge.EI"
+    ds["resonance_speed_kmh"][0, 2] = 110.0 + 0.015 * 10.0  # n = 3 at the margin's edge
+    assert _sweep_title(ds).endswith("  (dotted: resonance speeds f1 d / n, their n above the "
+                                     "deck acceleration)")
 
 
 def test_sweep_over_two_loads(tmp_path) -> None:

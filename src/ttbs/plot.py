@@ -384,8 +384,22 @@ def _sweep_title(peaks: xr.Dataset) -> str:
 
     keys = ", ".join(k for k, _ in read_over(peaks))
     name = str(peaks.attrs.get("case_name", ""))
-    return f"ttbs sweep: {name}" + (f" over {keys}" if keys else "") + \
-        "  (dotted: resonance speeds f1 d / n, their n above the deck acceleration)"
+    title = f"ttbs sweep: {name}" + (f" over {keys}" if keys else "")
+    if _resonances_in_range(peaks):
+        title += "  (dotted: resonance speeds f1 d / n, their n above the deck acceleration)"
+    return title
+
+
+def _resonances_in_range(peaks: xr.Dataset) -> bool:
+    """Whether a resonance speed of the sweep (``3.6 f1 d / n``) falls within its speeds, as
+    :func:`_sweep_axes_common` draws them (a margin of 1.5 % of the range)."""
+    if "resonance_speed_kmh" not in peaks or "speed_kmh" not in peaks.coords:
+        return False
+    v = peaks["speed_kmh"].values
+    vmin, vmax = float(np.nanmin(v)), float(np.nanmax(v))
+    pad = 0.015 * (vmax - vmin if vmax > vmin else 1.0)
+    res = np.asarray(peaks["resonance_speed_kmh"].values, dtype=float)
+    return bool(np.any(np.isfinite(res) & (res >= vmin - pad) & (res <= vmax + pad)))
 
 
 def _sweep_legend(fig: object, axes: np.ndarray, peaks: xr.Dataset, n: int) -> None:

@@ -159,8 +159,10 @@ def result_report(ds: xr.Dataset, source: Path) -> str:
             classes.append("fail" if has_limit and not r.ok else "")
         body.append(_table(["check", "where", "value", "limit", "unit", "verdict", "clause",
                             "note"], cells, "checks", classes))
-        body.append("<p>Limits and their sources: docs/checks.md of ttbs. Wheel-rail and car "
-                    "body values are those of the assessment window.</p>")
+        body.append("<p>Each limit's source is in its clause column; how each check is "
+                    "computed, in the checks page of ttbs's documentation (checks.md, with "
+                    "the source of ttbs). Wheel-rail and car body values are those of the "
+                    "assessment window.</p>")
     else:
         body.append("<p>No check applies (no deck probe, no vehicle with a body, no "
                     "wheel).</p>")
