@@ -47,6 +47,11 @@ def test_a_misspelt_key_alone_is_named_before_the_checks_it_fails() -> None:
     raw = load_case(BASE).raw
     raw["train"]["zzz"] = 1
     assert _err(raw) == "train.zzz: unknown key"
+    raw = load_case(BASE).raw
+    raw["train"]["vehicles"][0]["tpye"] = raw["train"]["vehicles"][0].pop("type")
+    assert _err(raw) == "train.vehicles[0].tpye: unknown key (did you mean 'type'?)"
+    del raw["train"]["vehicles"][0]["tpye"]
+    assert _err(raw) == "train.vehicles[0].type: required key is missing"
 
 
 def test_key_of_an_unselected_model_is_rejected() -> None:

@@ -974,6 +974,10 @@ def _vehicle(raw: Any, key: str) -> Vehicle:
     if not isinstance(raw, Mapping):
         raise CaseError(key, f"expected a table, got {raw!r}")
     if "type" not in raw:
+        for k in raw:  # a misspelt type: named as the unknown key it is
+            hint = _did_you_mean(str(k), ("type",))
+            if hint:
+                raise CaseError(f"{key}.{k}", "unknown key" + hint)
         raise CaseError(f"{key}.type", "required key is missing")
     vtype = raw["type"]
     if not isinstance(vtype, str):
