@@ -1,5 +1,5 @@
-"""The passes of a step that rounds 18 to 20 rewrote, each against the form it replaced, side by
-side.
+"""The passes of a step that rounds 18 to 20 rewrote (and round 21 tried), each against the
+form it replaced, side by side.
 
 On a case's MTS partition (default ``viaduct-10x32``: its 2612-DOF fine and 1054-DOF coarse
 subsystems), each pass is timed in a compiled loop, the old form and the new one alternated in

@@ -114,9 +114,7 @@ def test_the_plot_greys_the_contact_forces_outside_the_assessment_window(tmp_pat
     of their spread each side, not the kicks. A 3D girder under a centred coach does not
     twist: that panel is drawn as zero, not as its 1e-17 mrad of round-off; the title names
     MTS's partition, coupling and ratio and the track window."""
-    import matplotlib.pyplot as plt
-
-    from ttbs.plot import TWIST_ROUND_OFF, result_figure
+    from ttbs.plot import result_figure
 
     case = ttbs.load_case({
         "train": {"speed_kmh": 300.0, "vehicles": [{"type": "ice3-coach"}]},
@@ -130,27 +128,25 @@ def test_the_plot_greys_the_contact_forces_outside_the_assessment_window(tmp_pat
     P = ds["contact_force"]
     assert float(P.max()) > 1.2 * float(ds["contact_force_max"].max())  # the kicks are there
     fig = result_figure(ds)
-    try:
-        axes = {ax.get_ylabel(): ax for ax in fig.axes}
-        x = (ds.attrs["head"] - ds["wheelset_offset"].values[:, None]
-             + ds.attrs["speed"] * ds["time"].values[None, :])
-        inside = (x >= ds.attrs["assessment_start"]) & (x <= ds.attrs["assessment_end"])
-        lows, highs = [], []
-        for side in ("left", "right"):
-            y = P.sel(side=side).transpose("wheelset", "time").values[inside] * 1e-3
-            lo, hi = float(y.min()), float(y.max())
-            lows.append(lo)
-            highs.append(hi)
-            pad = 0.1 * (hi - lo)
-            assert axes[f"contact force, {side} rail (kN)"].get_ylim() == pytest.approx(
-                (lo - pad, hi + pad), rel=1e-9)
-        # the instants the plot keeps are those of the peaks
-        assert min(lows) == pytest.approx(float(ds["contact_force_min"].min()) * 1e-3, rel=1e-12)
-        assert max(highs) == pytest.approx(float(ds["contact_force_max"].max()) * 1e-3, rel=1e-12)
-        twist = axes["deck twist rx, rotation ry (mrad)"]
-        assert twist.get_ylim() == (-1e3 * TWIST_ROUND_OFF, 1e3 * TWIST_ROUND_OFF)
-        assert fig._suptitle.get_text().startswith(
-            "ttbs: case  (mts bridge/staggered, ratio 2, track window 50 m behind / 50 m "
-            "ahead, dt = 0.0001 s, v = 300.0 km/h)")
-    finally:
-        plt.close(fig)
+    axes = {ax.get_ylabel(): ax for ax in fig.axes}
+    x = (ds.attrs["head"] - ds["wheelset_offset"].values[:, None]
+         + ds.attrs["speed"] * ds["time"].values[None, :])
+    inside = (x >= ds.attrs["assessment_start"]) & (x <= ds.attrs["assessment_end"])
+    lows, highs = [], []
+    for side in ("left", "right"):
+        y = P.sel(side=side).transpose("wheelset", "time").values[inside] * 1e-3
+        lo, hi = float(y.min()), float(y.max())
+        lows.append(lo)
+        highs.append(hi)
+        pad = 0.1 * (hi - lo)
+        assert axes[f"contact force, {side} rail (kN)"].get_ylim() == pytest.approx(
+            (lo - pad, hi + pad), rel=1e-9)
+    # the instants the plot keeps are those of the peaks
+    assert min(lows) == pytest.approx(float(ds["contact_force_min"].min()) * 1e-3, rel=1e-12)
+    assert max(highs) == pytest.approx(float(ds["contact_force_max"].max()) * 1e-3, rel=1e-12)
+    twist = axes["deck twist rx, rotation ry (mrad)"]
+    assert float(np.abs(ds["displacement"].sel(probe="span1-mid-twist")).max()) * 1e3 < 1e-6
+    assert twist.get_ylim() == (-1e-3, 1e-3)  # a thousandth of EN's twist limit, ~1 mrad
+    assert fig._suptitle.get_text().startswith(
+        "ttbs: case  (mts bridge/staggered, ratio 2, track window 50 m behind / 50 m "
+        "ahead, dt = 0.0001 s, v = 300.0 km/h)")

@@ -32,8 +32,8 @@ def test_unknown_key_is_named() -> None:
     assert _err(raw) == "bridge.spns: unknown key of bridge model 'beam' (did you mean 'spans'?)"
     raw = load_case(BASE).raw
     raw["solvr"] = {}
-    assert _err(raw) == ("solvr: unknown key (top-level tables are bridge, contact, "
-                         "irregularity, output, solver, track, train) (did you mean 'solver'?)")
+    assert _err(raw) == ("solvr: unknown key (did you mean 'solver'?) (top-level tables are "
+                         "bridge, contact, irregularity, output, solver, track, train)")
 
 
 def test_a_misspelt_key_alone_is_named_before_the_checks_it_fails() -> None:

@@ -148,7 +148,7 @@ t_end = 0.6
     with xr.open_dataset(out_nc) as ds:
         moves, n_win, n = (int(ds.attrs[k]) for k in ("window_moves", "n_dof_window", "n_dof"))
     assert moves > 1 and n_win < n
-    assert (f"track window: 5 m behind the train to 15 m ahead, moved {moves} times, at most "
+    assert (f"track window: 5 m behind the train to 15-25 m ahead, moved {moves} times, at most "
             f"{n_win} of the model's {n} DOFs") in out.splitlines()
     assert any(ln.startswith("contact force of a wheel (kN): min ") and
                ln.endswith(", over 4 wheelsets") for ln in out.splitlines())

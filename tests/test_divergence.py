@@ -209,24 +209,35 @@ def test_warning_for_a_train_longer_than_the_approach_and_a_stiffness_orders_awa
 
 
 def test_warning_for_a_track_window_that_holds_the_whole_track() -> None:
-    """behind + the train + ahead + shift against the track's length (approaches and bridge):
-    70 m of track, a 1 m train; the warning from that length on, none below it."""
+    """The window's reach, behind + the train's axles + ahead + shift, against the track's
+    length (approaches and bridge): 70 m of track, two axles 10 m apart, 30 + 10 + 20 + 10 m:
+    the warning from that length on, none below it; axles spanning the track: its own
+    message."""
     from ttbs.checks import _window_warnings, suspicious_input
     from ttbs.model.system import build_system
 
     raw = load_case(SMALL).raw
+    raw["train"]["vehicles"] = [{"type": "moving-force", "length": 12.0, "axles": [
+        {"offset": 1.0, "load": 1e5}, {"offset": 11.0, "load": 1e5}]}]
     raw["track"] = {"model": "layered", "approach": [30.0, 30.0],
-                    "window": {"ahead": 30.0, "behind": 30.0, "shift": 9.0}}
+                    "window": {"ahead": 20.0, "behind": 30.0, "shift": 10.0}}
     with warnings.catch_warnings(record=True):
         warnings.simplefilter("always")
         msgs = suspicious_input(build_system(load_case(raw)))
-    assert ("track.window is as long as the track: behind + the train + ahead + shift = 70 m "
-            "against the track's 70 m, so it saves little and each of its moves rebuilds the "
-            "system; leave track.window out, or make it shorter") in msgs
-    raw["track"]["window"]["shift"] = 8.99
-    assert _window_warnings(load_case(raw)) == []
+    assert ("track.window is as long as the track: behind + the train's axles + ahead + shift "
+            "= 70 m against the track's 70 m, so once the train is on it holds the whole "
+            "track: it saves little and each of its moves rebuilds the system; leave "
+            "track.window out, or make it shorter") in msgs
+    raw["track"]["window"]["shift"] = 9.99
+    assert _window_warnings(build_system(load_case(raw))) == []
+    raw["train"]["vehicles"][0]["axles"][1]["offset"] = 71.0  # 70 m between the axles
+    raw["train"]["vehicles"][0]["length"] = 72.0
+    assert _window_warnings(build_system(load_case(raw))) == [
+        "track.window: the train's axles span 70 m, the track 70 m, so once the train is on "
+        "the window holds the whole track: it saves little and each of its moves rebuilds the "
+        "system; leave track.window out"]
     del raw["track"]["window"]
-    assert _window_warnings(load_case(raw)) == []
+    assert _window_warnings(build_system(load_case(raw))) == []
 
 
 # ------------------------------------------------------------------ resources

@@ -757,11 +757,11 @@ class PsdIrregularity(_Strict):
 
     @model_validator(mode="after")
     def _cross_level(self) -> PsdIrregularity:
-        from ttbs.excitation.irregularity import _unknown_spectrum
+        from ttbs.excitation.irregularity import unknown_spectrum
         from ttbs.excitation.spectra import CROSS_LEVEL_OF, SPECTRA
 
         if self.spectrum not in SPECTRA:  # before the cross-level spectrum it would pick
-            raise ValueError(f"spectrum: {_unknown_spectrum(self.spectrum)}")
+            raise ValueError(f"spectrum: {unknown_spectrum(self.spectrum)}")
         if self.cross_level is not None and self.rails != "cross-level":
             raise ValueError('cross_level: only with rails = "cross-level"')
         if self.rails == "cross-level":
@@ -1043,9 +1043,9 @@ class Case:
         known = {"name", "description", "train", *_SELECTORS, *_PLAIN}
         for key in raw:
             if key not in known:
-                raise CaseError(str(key), "unknown key (top-level tables are " + ", ".join(
-                    sorted(known - {"name", "description"})) + ")" + _did_you_mean(str(key),
-                                                                              known))
+                raise CaseError(str(key), "unknown key" + _did_you_mean(str(key), known)
+                                + " (top-level tables are " + ", ".join(
+                                    sorted(known - {"name", "description"})) + ")")
         for key in ("name", "description"):
             if key in raw and not isinstance(raw[key], str):
                 raise CaseError(key, f"input should be a string (got {_short(raw[key])})")

@@ -50,7 +50,7 @@ def suspicious_input(system: Any) -> list[str]:
     out += _probe_warnings(system)
     out += _order_warnings(case)
     out += _track_mass_warnings(case)
-    out += _window_warnings(case)
+    out += _window_warnings(system)
     for m in out:
         _warn(m)
     return out
@@ -139,19 +139,29 @@ def _train_warnings(case: Any) -> list[str]:
     return out
 
 
-def _window_warnings(case: Any) -> list[str]:
-    """A track window as long as the track: it holds all of it once the train is on, so it
-    saves little, and its moves rebuild and refactorize the system for nothing."""
+def _window_warnings(system: Any) -> list[str]:
+    """A track window that holds the whole track once the train is on (its reach, ``behind``
+    + the train's axles + ``ahead`` + ``shift``, as ``ttbs.model.window`` places it, at
+    least the track's length): it saves little, and each of its moves rebuilds and
+    refactorizes the system. A train whose axles alone span the track gets a message of its
+    own (no shorter window helps)."""
+    case = system.case
     window = getattr(case.track, "window", None) if case.has_track else None
     if window is None:
         return []
-    span = window.behind + case.train_length() + window.ahead + window.shift
-    track = case.structure_length
+    track = float(system.structure.end - system.structure.start)
+    axles = float(system.axle_offset.max(initial=0.0))
+    if axles >= track:
+        return [f"track.window: the train's axles span {axles:.4g} m, the track {track:.4g} m, "
+                "so once the train is on the window holds the whole track: it saves little "
+                "and each of its moves rebuilds the system; leave track.window out"]
+    span = window.behind + axles + window.ahead + window.shift
     if span < track:
         return []
-    return [f"track.window is as long as the track: behind + the train + ahead + shift = "
-            f"{span:.4g} m against the track's {track:.4g} m, so it saves little and each of "
-            "its moves rebuilds the system; leave track.window out, or make it shorter"]
+    return [f"track.window is as long as the track: behind + the train's axles + ahead + shift "
+            f"= {span:.4g} m against the track's {track:.4g} m, so once the train is on it "
+            "holds the whole track: it saves little and each of its moves rebuilds the "
+            "system; leave track.window out, or make it shorter"]
 
 
 def _track_mass_warnings(case: Any) -> list[str]:

@@ -301,8 +301,9 @@ def run(case: str | None, sets: tuple[str, ...], output: str | None, quiet: bool
         _say(line)
     if "window_moves" in ds.attrs:
         moves = int(ds.attrs["window_moves"])
+        ahead = float(ds.attrs["window_ahead"])
         _say(f"track window: {float(ds.attrs['window_behind']):g} m behind the train to "
-             f"{float(ds.attrs['window_ahead']):g} m ahead, moved {moves} "
+             f"{ahead:g}-{ahead + float(ds.attrs['window_shift']):g} m ahead, moved {moves} "
              f"time{'' if moves == 1 else 's'}, at most {ds.attrs['n_dof_window']} of the "
              f"model's {ds.attrs['n_dof']} DOFs")
     _say(format_summary(result.summary(), per_wheel="side" in ds.dims))

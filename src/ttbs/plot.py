@@ -12,12 +12,9 @@ import xarray as xr
 def plot_result(ds: xr.Dataset, path: str | Path, max_lines: int = 8) -> Path:
     """Time histories of a result: deck/rail displacement and acceleration at the probes,
     contact forces, car body accelerations. Writes a PNG to ``path``."""
-    import matplotlib.pyplot as plt
-
     fig = result_figure(ds, max_lines)
     path = Path(path)
     fig.savefig(path, dpi=110, format="png")
-    plt.close(fig)
     return path
 
 
@@ -25,15 +22,14 @@ def result_figure(ds: xr.Dataset, max_lines: int = 8) -> Any:
     """The figure of :func:`plot_result` (a matplotlib ``Figure``, a panel an axis). The
     contact forces outside the assessment window (``output.assessment``: a wheel past the
     track's ends, kicked on rigid ground) are grey and left out of the axis' range; a twist
-    panel whose lines stay below :data:`TWIST_ROUND_OFF` is drawn as zero."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    panel whose lines stay below :data:`TWIST_ROUND_OFF` is drawn as zero. A figure of its own
+    (``matplotlib.figure.Figure``, not pyplot's: the caller's backend and figures are left
+    alone; display it in a notebook as it is, or save it with ``fig.savefig``)."""
+    from matplotlib.figure import Figure
 
     panels = _panels(ds)
-    fig, axes = plt.subplots(len(panels), 1, figsize=(10, 2.6 * len(panels)), sharex=True,
-                             squeeze=False)
+    fig = Figure(figsize=(10, 2.6 * len(panels)))
+    axes = fig.subplots(len(panels), 1, sharex=True, squeeze=False)
     t = ds["time"].values
     labels = {
         "displacement": ("displacement (mm)", 1e3, "probe"),
@@ -68,15 +64,17 @@ def result_figure(ds: xr.Dataset, max_lines: int = 8) -> Any:
             ax.plot(t, np.where(inside[i], np.nan, y), lw=0.6, color="0.75", zorder=1)
             ax.plot(t, np.where(inside[i], y, np.nan), lw=0.8, label=lab, zorder=2)
             seen.append(y[inside[i]])
-        if name == "twist" and np.nanmax(np.abs(da.isel({dim: pick}).values), initial=0.0
-                                         ) * scale < TWIST_ROUND_OFF:
-            ax.set_ylim(-1e3 * TWIST_ROUND_OFF, 1e3 * TWIST_ROUND_OFF)  # not the 1e-17 noise
-            ax.set_title(f"below {TWIST_ROUND_OFF:g} mrad: zero to round-off (a centred load "
-                         "does not twist the deck)", fontsize=8, loc="right")
+        if name == "twist":
+            vals = np.abs(da.isel({dim: pick}).values) * scale
+            if np.isfinite(vals).any() and np.nanmax(vals) < TWIST_ROUND_OFF:
+                ax.set_ylim(-TWIST_ZERO_RANGE, TWIST_ZERO_RANGE)  # not the 1e-17 of noise
+                ax.set_title(f"below {TWIST_ROUND_OFF:g} mrad: zero to round-off (a centred "
+                             "load does not twist the deck)", fontsize=8, loc="right")
         if inside is not None:
             _focus(ax, np.concatenate(seen) if seen else np.zeros(0))
-            ax.set_title("grey: outside output.assessment (not in the peaks)", fontsize=8,
-                         loc="right")
+            if (~inside[pick]).any():
+                ax.set_title("grey: outside output.assessment (not in the peaks)", fontsize=8,
+                             loc="right")
         ax.set_ylabel(ylabel)
         ax.grid(True, alpha=0.3)
         if len(pick) > 1 or dim == "probe":
@@ -110,7 +108,11 @@ def result_figure(ds: xr.Dataset, max_lines: int = 8) -> Any:
 
 
 TWIST_ROUND_OFF = 1e-6
-"""mrad: a twist or rotation panel whose lines all stay below it is drawn as zero."""
+"""mrad: a twist or rotation panel whose lines all stay below it is drawn as zero, on an
+axis of +- :data:`TWIST_ZERO_RANGE`."""
+TWIST_ZERO_RANGE = 1e-3
+"""mrad: the axis of a twist panel drawn as zero; a thousandth of EN 1990's deck twist limit
+(1.5 mm over the 1.435 m gauge: about 1 mrad), so that any twist worth reading would show."""
 
 
 def _assessed(ds: xr.Dataset, t: np.ndarray) -> np.ndarray | None:

@@ -233,6 +233,17 @@ def test_a_girder_sections_polar_mass_defaults_to_its_mass_spread_as_its_area() 
         assert len(hit) == 1
         assert M[hit[0], hit[0]] == pytest.approx((ip[i - 1] + ip[i]) * h / 3, rel=1e-12)
 
+    # a section a span, one with mass_polar and one without: each span's own
+    given = dict(sec, mass_polar=2.0e5)
+    sub = girder3d_bridge(Girder3DBridge(spans=(L, L), section=(given, sec),
+                                         elements_per_span=n), 0.0)
+    M = sub.M.tocsr()
+    for x, ip_span in ((2 * h, 2.0e5), (L + 2 * h, sec["mass"] * ratio)):
+        hit = np.flatnonzero((np.array(sub.rows.kind) == "rx")
+                             & np.isclose(sub.rows.xyz[:, 0], x) & (sub.rows.xyz[:, 1] == 0))
+        assert len(hit) == 1
+        assert M[hit[0], hit[0]] == pytest.approx(2 * ip_span * h / 3, rel=1e-12)
+
     n, h = 40, L / 40
     sub = girder3d_bridge(Girder3DBridge(spans=(L,), section=sec, elements_per_span=n), 0.0)
     w2, Phi = spla.eigsh(sub.K.tocsc(), k=12, M=sub.M.tocsc(), sigma=0.0)

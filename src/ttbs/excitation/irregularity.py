@@ -182,7 +182,7 @@ class SpectralSample(Irregularity):
     ) -> None:
         if isinstance(spectrum, str):
             if spectrum not in SPECTRA:
-                raise ValueError(_unknown_spectrum(spectrum))
+                raise ValueError(unknown_spectrum(spectrum))
             spectrum = SPECTRA[spectrum]
         if not (0.0 < lambda_min < lambda_max < math.inf):
             raise ValueError(
@@ -443,7 +443,8 @@ def _read_profile(path: pathlib.Path) -> tuple[FloatArray, FloatArray]:
     return data[:, 0], data[:, 1]
 
 
-def _unknown_spectrum(name: object) -> str:
+def unknown_spectrum(name: object) -> str:
+    """The message for a spectrum name that is not one of :data:`SPECTRA`."""
     return f"unknown spectrum {name!r}; choose one of {', '.join(SPECTRA)}"
 
 
@@ -486,7 +487,7 @@ def _build_psd(
     if name is None:
         raise CaseError("irregularity.spectrum", "missing")
     if not isinstance(name, str) or name not in SPECTRA:
-        raise CaseError("irregularity.spectrum", _unknown_spectrum(name))
+        raise CaseError("irregularity.spectrum", unknown_spectrum(name))
     band = cfg.get("wavelengths")
     if band is None:
         raise CaseError("irregularity.wavelengths", "missing")
