@@ -238,6 +238,15 @@ def test_warning_for_a_track_window_that_holds_the_whole_track() -> None:
         "system; leave track.window out"]
     del raw["track"]["window"]
     assert _window_warnings(build_system(load_case(raw))) == []
+    raw["track"] = {"model": "none"}
+    assert _window_warnings(build_system(load_case(raw))) == []
+    # one axle: its span is 0 (30 + 0 + 30 + 9.5 m stays short of the 70 m, 10 m reaches it)
+    raw = load_case(SMALL).raw
+    raw["track"] = {"model": "layered", "approach": [30.0, 30.0],
+                    "window": {"ahead": 30.0, "behind": 30.0, "shift": 9.5}}
+    assert _window_warnings(build_system(load_case(raw))) == []
+    raw["track"]["window"]["shift"] = 10.0
+    assert len(_window_warnings(build_system(load_case(raw)))) == 1
 
 
 # ------------------------------------------------------------------ resources

@@ -145,11 +145,10 @@ def _window_warnings(system: Any) -> list[str]:
     least the track's length): it saves little, and each of its moves rebuilds and
     refactorizes the system. A train whose axles alone span the track gets a message of its
     own (no shorter window helps)."""
-    case = system.case
-    window = getattr(case.track, "window", None) if case.has_track else None
+    window = getattr(system.case.track, "window", None)  # none without a track model
     if window is None:
         return []
-    track = float(system.structure.end - system.structure.start)
+    track = float(system.structure.end - system.structure.start)  # (a track starts at 0)
     axles = float(system.axle_offset.max(initial=0.0))
     if axles >= track:
         return [f"track.window: the train's axles span {axles:.4g} m, the track {track:.4g} m, "
