@@ -103,3 +103,37 @@ def test_a_checkpoint_of_another_format_is_refused(tmp_path) -> None:
                                         r"case \(or of other settings, or of another version "
                                         r"of ttbs\)"):
         ttbs.simulate(case, resume=path)
+
+
+@pytest.mark.parametrize("content", [b"garbage\n", b"", b"\x80\x04K", b"\x80\x04\x95\x10"])
+def test_a_damaged_checkpoint_is_one_line(tmp_path, content) -> None:
+    """Bytes that are not a checkpoint (text, empty, a cut pickle) are refused as such, the
+    key and the file named, exit 2: text made ``pickle`` raise a ValueError that passed as a
+    traceback."""
+    out = tmp_path / "g.nc"
+    (tmp_path / "g.nc.ckpt").write_bytes(content)
+    code, text = run_cli(["run", "default", "-o", str(out), "--resume", "--set",
+                          "solver.t_end=0.01"])
+    assert code == 2
+    assert text.startswith(f"error: --resume: {tmp_path / 'g.nc.ckpt'}: not a readable "
+                           "checkpoint (") and text.count("\n") == 1
+
+
+def test_interrupt_in_finds_the_signal_behind_numbas_system_errors() -> None:
+    """The chain numba's dispatcher leaves when a signal's handler raises as a kernel returns:
+    ``SystemError`` caused by ``SystemError``... caused by the interrupt; a chain without one
+    (or a loop of contexts) gives ``None``."""
+    from ttbs.errors import Interrupted, interrupt_in
+
+    stop = Interrupted(15)
+    inner = SystemError("returned a result with an exception set")
+    inner.__cause__ = stop
+    outer = SystemError("returned a result with an exception set")
+    outer.__cause__ = inner
+    assert interrupt_in(outer) is stop
+    plain = SystemError("other")
+    plain.__context__ = ValueError("x")
+    assert interrupt_in(plain) is None
+    a, b = SystemError("a"), SystemError("b")
+    a.__context__, b.__context__ = b, a
+    assert interrupt_in(a) is None

@@ -125,7 +125,15 @@ def wait():
     while marker.exists() and time.monotonic() - t0 < 60:
         time.sleep(0.02)
 
-if stage == "write":
+if stage == "stepping":  # the marker once the compiled steps are under way; no wait
+    import ttbs.integrate.stepper as stepper
+    orig_steps = stepper.Stepper.run_steps
+    def run_steps(self, *a, **k):
+        if not marker.exists():
+            marker.write_text("stepping")
+        return orig_steps(self, *a, **k)
+    stepper.Stepper.run_steps = run_steps
+elif stage == "write":
     orig = xr.Dataset.to_netcdf
     def to_netcdf(self, path, *a, **k):
         orig(self, path, *a, **k)
@@ -164,6 +172,26 @@ def _temporaries(folder: Path) -> list[str]:
 def test_signal_during_the_run_ends_it_cleanly(case_file, tmp_path, sig, code, name) -> None:
     out = tmp_path / "r.nc"
     p, marker = _hooked(tmp_path, "run", "run", str(case_file), "-o", str(out), "--quiet")
+    p.send_signal(sig)
+    _, err = p.communicate(timeout=60)
+    assert (p.returncode, err) == (code, f"interrupted by {name}: stopped, no partial result "
+                                         "file left\n")
+    assert not out.exists() and _temporaries(tmp_path) == []
+
+
+@pytest.mark.parametrize(("sig", "code", "name"), [(signal.SIGINT, 130, "SIGINT"),
+                                                   (signal.SIGTERM, 143, "SIGTERM")])
+def test_signal_during_the_compiled_steps_ends_the_run_cleanly(tmp_path, sig, code,
+                                                               name) -> None:
+    """A signal that arrives while a compiled kernel runs is acted on as it returns, inside
+    numba's dispatcher, which reported it as a ``SystemError`` (a traceback and exit 1, the
+    signal its cause): the same one line and exit code as anywhere else. The run spends most
+    of its time in compiled steps (the default case: 50 us a step, 64 steps a call), so a
+    signal 0.3 s into them lands there (before the fix, four of five such signals by hand gave
+    the traceback, and 4 of the 6 cases of this test, run three times, failed)."""
+    out = tmp_path / "r.nc"
+    p, marker = _hooked(tmp_path, "stepping", "run", "default", "-o", str(out), "--quiet")
+    time.sleep(0.3)
     p.send_signal(sig)
     _, err = p.communicate(timeout=60)
     assert (p.returncode, err) == (code, f"interrupted by {name}: stopped, no partial result "

@@ -132,7 +132,9 @@ def simulate(
     if resume is not None:
         try:
             res = load_checkpoint(Path(resume))
-        except (OSError, EOFError, pickle.UnpicklingError, AttributeError) as exc:
+        except (OSError, EOFError, pickle.UnpicklingError, AttributeError, ValueError, TypeError,
+                IndexError, KeyError, ImportError, UnicodeDecodeError) as exc:
+            # what unpickling bytes that are not a checkpoint can raise
             raise CaseError("--resume", f"{resume}: not a readable checkpoint ({exc})") from None
         if res.get("tag") != tag:
             raise CaseError("--resume", f"{resume} is the checkpoint of another case (or of "

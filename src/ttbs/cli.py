@@ -12,7 +12,7 @@ from typing import Any
 
 import click
 
-from ttbs.errors import CaseError, SolverError
+from ttbs.errors import CaseError, SolverError, interrupt_in
 
 
 def _guard(fn: Callable[..., Any]) -> Callable[..., Any]:
@@ -33,9 +33,12 @@ def _guard(fn: Callable[..., Any]) -> Callable[..., Any]:
         except SolverError as exc:
             _fail(f"solver failed: {exc}", 1)
         except KeyboardInterrupt as exc:
-            signum = getattr(exc, "signum", signal.SIGINT)
-            name = getattr(exc, "name", "SIGINT")
-            _fail(f"interrupted by {name}: stopped, no partial result file left", 128 + signum)
+            _interrupted(exc)
+        except SystemError as exc:  # a signal acted on as a compiled kernel returned
+            interrupt = interrupt_in(exc)
+            if interrupt is None:
+                raise _internal(exc) from None
+            _interrupted(interrupt)
         except BrokenPipeError:
             # the reader of stdout went away (`ttbs run ... | head -1`): results are written
             # before anything is printed, so nothing is lost
@@ -54,6 +57,12 @@ def _guard(fn: Callable[..., Any]) -> Callable[..., Any]:
             _restore_signals(old)
 
     return wrapper
+
+
+def _interrupted(exc: KeyboardInterrupt) -> None:
+    signum = getattr(exc, "signum", signal.SIGINT)
+    name = getattr(exc, "name", "SIGINT")
+    _fail(f"interrupted by {name}: stopped, no partial result file left", 128 + signum)
 
 
 def _fail(message: str, code: int) -> None:

@@ -55,3 +55,21 @@ class Interrupted(KeyboardInterrupt):
 
     def __reduce__(self) -> tuple[type, tuple[int]]:
         return (type(self), (self.signum,))
+
+
+def interrupt_in(exc: BaseException) -> KeyboardInterrupt | None:
+    """The :class:`KeyboardInterrupt` (a signal, :class:`Interrupted`) behind ``exc``, if any.
+
+    A signal that arrives while a compiled kernel runs is acted on as the kernel returns: its
+    handler raises inside numba's dispatcher, which then reports a ``SystemError`` ("returned
+    a result with an exception set") with the interrupt as its cause, and the chain can be
+    several of them deep."""
+    seen: set[int] = set()
+    e: BaseException | None = exc
+    while e is not None and id(e) not in seen:
+        if isinstance(e, KeyboardInterrupt):
+            return e
+        seen.add(id(e))
+        e = e.__cause__ or e.__context__
+    return None
+

@@ -25,7 +25,7 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
-from ttbs.errors import SolverError
+from ttbs.errors import SolverError, interrupt_in
 from ttbs.integrate.divergence import CHECK_EVERY, check_growth, static_scales
 from ttbs.integrate.initial import initial_state
 from ttbs.integrate.stepper import Rows, State
@@ -262,7 +262,13 @@ class Integrator(ABC):
     def run(self, progress: Progress | None = None, initial: State | None = None,
             observer: Observer | None = None, checkpoint: Checkpoint | None = None,
             resume: dict[str, object] | None = None, stream: Any = None) -> History:
-        return run(self, progress, initial, observer, checkpoint, resume, stream)
+        try:
+            return run(self, progress, initial, observer, checkpoint, resume, stream)
+        except SystemError as exc:  # a signal acted on as a compiled kernel returned
+            interrupt = interrupt_in(exc)
+            if interrupt is None:
+                raise
+            raise interrupt from None
 
 
 INTEGRATORS: dict[str, type[Integrator]] = {}
