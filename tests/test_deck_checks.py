@@ -209,3 +209,26 @@ def test_check_json_has_the_contract_names(tmp_path) -> None:
     code, text = run_cli(["check", str(f), "--line-speed-kmh", "-5"])
     assert code == 2 and "--line-speed-kmh: must be a speed > 0" in text
     assert check_result(_made_up(100.0))[0].name == "vertical deflection"
+
+
+@pytest.mark.parametrize("support", [
+    {"piers": {"height": 8.0, "E": 3.3e10, "A": 4.0, "mass": 1e4}},
+    {"bearing_stiffness": 5e9},
+])
+def test_the_deflection_span_is_the_bridges_own_on_piers_and_elastic_bearings(support) -> None:
+    """A continuous two-span beam whose middle support is a pier (or whose supports are
+    elastic bearings) holds no deck DOF rigidly there, so the deck's held nodes split it
+    nowhere; the span of the L / 600 check is still each 20 m span (it was one 40 m
+    'span', the limit doubled)."""
+    case = {"train": {"speed_kmh": 200.0, "vehicles": [
+                {"type": "moving-force", "length": 1.0, "axles": [{"offset": 0.0,
+                                                                    "load": 1e5}]}]},
+            "track": {"model": "none"}, "irregularity": {"model": "none"},
+            "bridge": {"model": "beam", "spans": [20.0, 20.0], "continuous": True,
+                       "EI": 1e10, "mass": 1e4, **support},
+            "solver": {"t_end": 0.8}}
+    ds = ttbs.simulate(case).dataset
+    assert ds.attrs["deck_segments"].tolist() == [0.0, 20.0, 20.0, 40.0]
+    rows = deflection(ds)
+    assert [(r.where, r.limit) for r in rows] == [("span1-mid", pytest.approx(1e3 * 20 / 600)),
+                                                  ("span2-mid", pytest.approx(1e3 * 20 / 600))]

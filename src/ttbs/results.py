@@ -239,7 +239,24 @@ def deck_records(system: System) -> DeckRecords | None:
     return DeckRecords(dofs=np.array(used, dtype=np.int64), twist_x=twist_x,
                        twist_op=_rows(col, parts_tw), gauge=g,
                        end_x=np.array(end_x, dtype=float), end_kind=end_kind,
-                       end_op=_rows(col, parts_end), segments=line_segments(deck))
+                       end_op=_rows(col, parts_end), segments=_spans(system, deck))
+
+
+def _spans(system: System, deck: Any) -> list[tuple[float, float]]:
+    """The deck's spans ``(x_start, x_end)``, which the deflection check's ``L`` is: a
+    ``beam`` or ``girder3d`` bridge's own ``spans`` (its supports are where they end, held
+    rigidly, on elastic bearings or on piers); any other deck's segments between the nodes
+    held vertically (:func:`ttbs.fem.lines.line_segments`)."""
+    from ttbs.case import BeamBridge, Girder3DBridge
+
+    case = system.case
+    if isinstance(case.bridge, BeamBridge | Girder3DBridge):
+        x, out = float(case.bridge_start), []
+        for span in case.bridge.spans:
+            out.append((x, x + float(span)))
+            x += float(span)
+        return out
+    return line_segments(deck)
 
 
 def lowpass(x: NDArray[np.float64], dt: float, cutoff: float, order: int = 4
