@@ -255,3 +255,37 @@ def test_a_girder_sections_polar_mass_defaults_to_its_mass_spread_as_its_area() 
     Ip = sec["mass"] * ratio
     disc = np.sqrt(6 * sec["G"] * sec["J"] * (1 - np.cos(t)) / (Ip * h * h * (2 + np.cos(t))))
     np.testing.assert_allclose(torsion, disc / (2 * np.pi), rtol=1e-9)
+
+
+def test_show_model_draws_a_frame_bridge_with_its_pier_link_and_supports(tmp_path) -> None:
+    """A frame from tables (two 10 m deck beams, a pier beam from z = -8 m to a node under the
+    deck's middle node, joined by a link): every table element and the link are drawn where
+    the tables put them (shifted to the bridge start), and every support (it drew the deck
+    line alone: the frame kept no tables)."""
+    from ttbs.model.system import build_system
+    from ttbs.show_model import _bridge_segments
+
+    (tmp_path / "nodes.csv").write_text("id,x,y,z\n1,0,0,0\n2,10,0,0\n3,20,0,0\n4,10,0,-8\n"
+                                        "5,10,0,-0.5\n")
+    (tmp_path / "elements.csv").write_text("id,kind,node1,node2,section\n1,beam,1,2,d\n"
+                                           "2,beam,2,3,d\n3,beam,4,5,p\n")
+    sec = {"E": 3.45e10, "G": 1.44e10, "A": 8.89, "Iy": 10.95, "Iz": 95.0, "J": 24.0,
+           "mass": 33900.0}
+    case = ttbs.load_case({
+        "train": {"speed_kmh": 100.0, "vehicles": [{"type": "moving-force", "length": 1.0,
+                                                     "axles": [{"offset": 0.0, "load": 1e5}]}]},
+        "track": {"model": "none"}, "irregularity": {"model": "none"},
+        "bridge": {"model": "frame", "nodes": str(tmp_path / "nodes.csv"),
+                   "elements": str(tmp_path / "elements.csv"),
+                   "sections": [{"name": "d", **sec},
+                                {"name": "p", **sec, "vecxz": [1.0, 0.0, 0.0]}],
+                   "supports": [{"node": 1, "fixed": "ux uy uz rx"},
+                                {"node": 3, "fixed": "uy uz rx"}, {"node": 4}],
+                   "links": [{"master": 2, "slave": 5, "kinds": "uy uz"}],
+                   "deck": [1, 2, 3]},
+        "output": {"probes": [{"name": "m", "x": 5.0}]}})
+    segs = _bridge_segments(build_system(case))
+    beams = sorted((tuple(a), tuple(b)) for a, b in segs["beam"])
+    assert beams == sorted([((0, 0, 0), (10, 0, 0)), ((10, 0, 0), (20, 0, 0)),
+                            ((10, 0, -8), (10, 0, -0.5)), ((10, 0, 0), (10, 0, -0.5))])
+    assert sorted(tuple(a) for a, _ in segs["support"]) == [(0, 0, 0), (10, 0, -8), (20, 0, 0)]

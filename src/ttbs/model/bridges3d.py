@@ -660,6 +660,8 @@ def frame_bridge(
         ``bridge``, ``deck``, ``beams``, ``trusses``, ``cables`` (DOFs of the nodes of each kind
         of element; a group is absent when there is no such element).
     """
+    nodes, elements = list(nodes), list(elements)  # read twice: the model and its tables
+    supports, links = list(supports), list(links)
     fr = _build(nodes, elements, sections, supports, links, masses, deck)
     Kb, Mb, db = fr.beam_blocks()
     Kt, Mt, dt = fr.bar_blocks("truss")
@@ -668,7 +670,13 @@ def frame_bridge(
     M = fr.full([(db, Mb), (dt, Mt), (dc, Mc)]) + fr.point_mass_full()
     info: dict[str, object] = {"generator": "frame",
                                "deck_y": float(fr.xyz[fr.deck[0], 1]),
-                               "cable_tensions": fr.cable["T"].copy()}
+                               "cable_tensions": fr.cable["T"].copy(),
+                               # what ttbs show-model draws (as the generator's are kept)
+                               "tables": {"nodes": [tuple(r) for r in nodes],
+                                          "elements": [tuple(e) for e in elements],
+                                          "supports": [dict(sp) for sp in supports],
+                                          "links": [dict(lk) for lk in links],
+                                          "deck": list(deck)}}
     return fr.substructure(K, M, info)
 
 
