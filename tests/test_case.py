@@ -238,3 +238,14 @@ def test_a_negative_approach_is_named_with_its_index_and_value(model, approach, 
     raw["track"]["approach"] = [0.0, 0.0]
     raw["output"] = {"probes": [{"name": "p", "x": 5.0}]}
     assert load_case(raw).track.approach == (0.0, 0.0)  # zero is a track without approaches
+
+
+def test_a_list_too_short_says_how_many_it_needs() -> None:
+    raw = load_case(BASE).raw
+    raw["bridge"]["spans"] = []
+    assert _err(raw) == "bridge.spans: needs at least 1 item (got [])"
+    raw = load_case(BASE).raw
+    raw["bridge"] = {"model": "matrices", "stiffness": "K.mtx", "mass": "M.mtx",
+                     "dofs": "dofs.csv", "deck": [0]}
+    assert _err(raw) == "bridge.deck: needs at least 2 items (got [0])"
+

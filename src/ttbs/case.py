@@ -931,6 +931,12 @@ def _validate(model: type[_Strict], data: Any, prefix: str, context: str = "") -
         if etype == "missing":
             raise CaseError(_fmt_loc(prefix, loc), "required key is missing") from None
         msg = err["msg"]
+        if etype == "too_short":  # pydantic's "tuple should have at least 2 items after
+            # validation, not 1"
+            least = int(err.get("ctx", {}).get("min_length", 1))
+            raise CaseError(_fmt_loc(prefix, loc), f"needs at least {least} "
+                            f"item{'' if least == 1 else 's'} (got "
+                            f"{_short(err.get('input'))})") from None
         if etype == "value_error":
             # our own model validators: the message starts with the sub-key
             text = msg.removeprefix("Value error, ")
