@@ -152,9 +152,9 @@ def test_meaningless_run_harmonic_wavelength_1e_30(case_file) -> None:
 
 @pytest.mark.parametrize(("setting", "message"), [
     ("train.speed_kmh=true", "train.speed_kmh: input should be a number (got True)"),
-    ("solver.dt=true", "solver.dt: input should be a number (got True)"),
-    ('solver.dt="1e-3"', "solver.dt: input should be a number (got '1e-3')"),
-    ('bridge.EI="1e10"', "bridge.EI: input should be a number (got '1e10')"),
+    ("solver.dt=true", "solver.dt: input should be a number or 'auto' (got True)"),
+    ('solver.dt="1e-3"', "solver.dt: input should be a number or 'auto' (got '1e-3')"),
+    ('bridge.EI="1e10"', "bridge.EI: input should be a number or an array (got '1e10')"),
     ('bridge.continuous="yes"', "bridge.continuous: input should be true or false (got 'yes')"),
     ("bridge.continuous=1", "bridge.continuous: input should be true or false (got 1)"),
     ("name=3", "name: input should be a string (got 3)"),

@@ -69,7 +69,7 @@ def test_parse_over_reads_toml_values_and_bare_words() -> None:
     ("bridge.foo=1,2", "error: --over bridge.foo: unknown key of bridge model 'beam'"),
     ("brige.EI=1e10", "error: --over brige.EI: brige: unknown key (did you mean 'bridge'?) "
                      "(top-level tables are "),
-    ("bridge.EI=1e10,x", "error: --over bridge.EI: input should be a number (got 'x')"),
+    ("bridge.EI=1e10,x", "error: --over bridge.EI: input should be a number or an array (got 'x')"),
     ("train.preset=hslm-a1,hslm-a11", "error: --over train.preset: unknown preset "
      "'hslm-a11'"),
     ("train.vehicles[3].count=1,2", "error: --over train.vehicles[3].count: index 3 is out "

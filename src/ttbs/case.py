@@ -70,6 +70,11 @@ def _kind_error(ann: Any, value: Any) -> str | None:
         errors = [_kind_error(a, value) for a in get_args(ann) if a is not type(None)]
         if value is None or any(e is None for e in errors):
             return None
+        head, tail = "input should be ", f" (got {_short(value)})"
+        if all(e is not None and e.startswith(head) and e.endswith(tail) for e in errors):
+            # every member's own wish: "an integer or 'auto'", not the first member's alone
+            wishes = [e[len(head):-len(tail)] for e in errors if e is not None]
+            return head + " or ".join(dict.fromkeys(wishes)) + tail
         return errors[0]
     if origin is Literal:
         choices = get_args(ann)

@@ -164,8 +164,17 @@ def test_the_advice_for_a_conditional_newmark_and_for_mts() -> None:
     with pytest.raises(SolverError) as info:
         check_growth(sys_, sc, 1.0, u, np.zeros((1, 0)))
     assert str(info.value).endswith(
-        "(0.01 m): solver.beta = 0.2 < gamma/2 is only conditionally stable: use 0.25 or a "
-        "much smaller solver.dt; " + UTS_ADVICE)
+        "(0.01 m): solver.beta = 0.2 < gamma/2 is only conditionally stable: use beta >= "
+        "gamma/2 = 0.3 or a much smaller solver.dt; " + UTS_ADVICE)
+    sys_ = _system(solver={"dt": 1e-3, "beta": 0.25, "gamma": 0.6})  # 0.25 is not the cure
+    with pytest.raises(SolverError) as info:
+        check_growth(sys_, sc, 1.0, u, np.zeros((1, 0)))
+    assert "use beta >= gamma/2 = 0.3 or a much smaller solver.dt; " in str(info.value)
+    sys_ = _system(solver={"dt": 1e-3, "beta": 0.2, "gamma": 0.5})
+    with pytest.raises(SolverError) as info:
+        check_growth(sys_, sc, 1.0, u, np.zeros((1, 0)))
+    assert "is only conditionally stable: use 0.25 or a much smaller solver.dt; " in str(
+        info.value)
     sys_ = _system(solver={"dt": 1e-3, "beta": 0.3, "gamma": 0.6})
     with pytest.raises(SolverError) as info:
         check_growth(sys_, sc, 1.0, u, np.zeros((1, 0)))
@@ -175,11 +184,18 @@ def test_the_advice_for_a_conditional_newmark_and_for_mts() -> None:
                    solver={"dt": 2e-4, "method": "mts", "ratio": 4})
     with pytest.raises(SolverError) as info:
         check_growth(sys_, sc, 1.0, np.full(sys_.n, 11.0), np.zeros((1, 0)))
+    # the coupling is 'iterated' (the default) already: not advised again
     assert str(info.value).endswith(
-        "(0.01 m): lower solver.ratio (now 4) or solver.dt (now 0.0002 s), or coupling = "
-        "'iterated'; check the case for a negative, huge or tiny parameter (contact.stiffness, "
-        "masses, stiffnesses)")
+        "(0.01 m): lower solver.ratio (now 4) or solver.dt (now 0.0002 s); check the case for "
+        "a negative, huge or tiny parameter (contact.stiffness, masses, stiffnesses)")
     assert "of the structure reached" in str(info.value)  # no parts given: not located
+    sys_ = _system(train={"speed": 50.0, "vehicles": [SPRUNG]},
+                   track={"model": "layered", "approach": [5.0, 5.0]},
+                   solver={"dt": 2e-4, "method": "mts", "ratio": 4, "coupling": "staggered"})
+    with pytest.raises(SolverError) as info:
+        check_growth(sys_, sc, 1.0, np.full(sys_.n, 11.0), np.zeros((1, 0)))
+    assert ("lower solver.ratio (now 4) or solver.dt (now 0.0002 s), or coupling = 'iterated'; "
+            "check the case") in str(info.value)
 
 
 def test_scales_of_an_empty_system_and_of_a_light_load() -> None:

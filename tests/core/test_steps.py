@@ -199,3 +199,15 @@ def test_check_ratio_warns_past_the_limit_with_the_whole_advice() -> None:
         "solver.ratio = 2 is beyond the measured stability limit 1 of partition 'rail' with "
         "'staggered' coupling on a 3D model (undamped free vibrations gain energy there; "
         "damping may hide it): check against UTS with `ttbs compare`, or use ratio = 'auto'"]
+    # the conserving coupling gained no energy at any ratio measured: its "limit" is the
+    # largest one measured, and the warning says so, not that energy is gained
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_ratio("bridge", "conserving", 50)
+    with pytest.warns(UserWarning) as rec:
+        check_ratio("bridge", "conserving", 60)
+    assert [str(w.message) for w in rec] == [
+        "solver.ratio = 60 is beyond the largest ratio measured, 50, of partition 'bridge' with "
+        "'conserving' coupling on a 2D model (it kept the energy to round-off up to there; "
+        "beyond is not measured): check against UTS with `ttbs compare`, or use ratio = "
+        "'auto'"]

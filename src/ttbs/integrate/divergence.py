@@ -71,11 +71,13 @@ def _advice(system) -> str:
     s = system.case.solver
     tips = []
     if s.beta < s.gamma / 2:
+        # unconditional stability needs beta >= gamma / 2: 0.25 is that only for gamma = 0.5
+        use = "0.25" if s.gamma == 0.5 else f"beta >= gamma/2 = {s.gamma / 2:g}"
         tips.append(f"solver.beta = {s.beta:g} < gamma/2 is only conditionally stable: use "
-                    "0.25 or a much smaller solver.dt")
+                    f"{use} or a much smaller solver.dt")
     if s.method == "mts":
-        tips.append(f"lower solver.ratio (now {s.ratio}) or solver.dt (now {s.dt:g} s), or "
-                    "coupling = 'iterated'")
+        tips.append(f"lower solver.ratio (now {s.ratio}) or solver.dt (now {s.dt:g} s)"
+                    + ("" if s.coupling == "iterated" else ", or coupling = 'iterated'"))
     else:
         tips.append(f"lower solver.dt (now {s.dt:g} s)")
     tips.append("check the case for a negative, huge or tiny parameter (contact.stiffness, "

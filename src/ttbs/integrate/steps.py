@@ -141,7 +141,16 @@ def auto_steps(system: System) -> tuple[float, int, str]:
 def check_ratio(partition: str, coupling: str, ratio: int, three_d: bool = False) -> None:
     """Warn when ``ratio`` is beyond the measured stability limit (2D or 3D model)."""
     cap = stable_ratio(partition, coupling, three_d)
-    if ratio > cap:
+    if ratio > cap and coupling == "conserving":  # no limit found: the largest ratio measured
+        model = "3D" if three_d else "2D"
+        warnings.warn(
+            f"solver.ratio = {ratio} is beyond the largest ratio measured, {cap}, of partition "
+            f"'{partition}' with 'conserving' coupling on a {model} model (it kept the energy "
+            "to round-off up to there; beyond is not measured): check against UTS with "
+            "`ttbs compare`, or use ratio = 'auto'",
+            stacklevel=3,
+        )
+    elif ratio > cap:
         model = "3D" if three_d else "2D"
         warnings.warn(
             f"solver.ratio = {ratio} is beyond the measured stability limit {cap} of "
