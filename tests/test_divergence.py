@@ -249,6 +249,38 @@ def test_warning_for_a_track_window_that_holds_the_whole_track() -> None:
     assert len(_window_warnings(build_system(load_case(raw)))) == 1
 
 
+def test_warnings_for_mts_options_the_coupling_does_not_use() -> None:
+    """An option away from its default where the coupling ignores it is named; at their
+    defaults, or where they apply, nothing (the show-case output gives every key)."""
+    from ttbs.checks import _solver_option_warnings
+
+    def case(**solver):
+        raw = load_case(SMALL).raw
+        raw["track"] = {"model": "layered", "approach": [5.0, 5.0]}  # MTS needs a track
+        raw["solver"] = {**raw.get("solver", {}), "method": "mts", **solver}
+        return load_case(raw)
+
+    def msgs(**solver):
+        return _solver_option_warnings(case(**solver))
+
+    assert msgs(coupling="staggered", acceleration="aitken") == [
+        "solver.acceleration = 'aitken' applies to coupling = 'iterated' only: it does nothing "
+        "with 'staggered'"]
+    assert msgs(coupling="iterated", acceleration="none", relaxation=0.5) == [
+        "solver.relaxation = 0.5 applies to the iterated coupling with an acceleration "
+        "(solver.acceleration) only: it does nothing here"]
+    assert msgs(coupling="gc", predictor="linear", transfer="average") == [
+        "solver.predictor = 'linear' does not apply to coupling = 'gc' (its interface is tied, "
+        "not predicted): it does nothing",
+        "solver.transfer = 'average' does not apply to coupling = 'gc' (its interface is tied, "
+        "not predicted): it does nothing"]
+    assert msgs(coupling="iterated", acceleration="iqn-ils", relaxation=0.5) == []
+    assert msgs(coupling="staggered", predictor="linear", transfer="average") == []
+    assert msgs(coupling="conserving") == []
+    assert _solver_option_warnings(case(method="uts", coupling="staggered",
+                                        acceleration="aitken")) == []  # ignored under UTS
+
+
 # ------------------------------------------------------------------ resources
 
 

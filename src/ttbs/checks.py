@@ -51,6 +51,7 @@ def suspicious_input(system: Any) -> list[str]:
     out += _order_warnings(case)
     out += _track_mass_warnings(case)
     out += _window_warnings(system)
+    out += _solver_option_warnings(case)
     for m in out:
         _warn(m)
     return out
@@ -136,6 +137,28 @@ def _train_warnings(case: Any) -> list[str]:
                        "rigid ground, and rolls over the track end (end effects in the "
                        "contact forces), inside output.assessment; a longer approach, a train "
                        "behind the track (train.head) or a window starting later")
+    return out
+
+
+def _solver_option_warnings(case: Any) -> list[str]:
+    """An MTS option set away from its default where the coupling does not use it: it does
+    nothing, which the user probably did not mean (``docs/cases.md``, ``[solver]``)."""
+    s = case.solver
+    if s.method != "mts":
+        return []
+    out = []
+    if s.acceleration != "none" and s.coupling != "iterated":
+        out.append(f"solver.acceleration = {s.acceleration!r} applies to coupling = 'iterated' "
+                   f"only: it does nothing with {s.coupling!r}")
+    if s.relaxation != 1.0 and (s.acceleration == "none" or s.coupling != "iterated"):
+        out.append(f"solver.relaxation = {s.relaxation:g} applies to the iterated coupling "
+                   "with an acceleration (solver.acceleration) only: it does nothing here")
+    if s.coupling in ("gc", "ph", "conserving"):
+        for key, default in (("predictor", "constant-acceleration"), ("transfer", "end")):
+            if getattr(s, key) != default:
+                out.append(f"solver.{key} = {getattr(s, key)!r} does not apply to coupling = "
+                           f"{s.coupling!r} (its interface is tied, not predicted): it does "
+                           "nothing")
     return out
 
 
