@@ -152,3 +152,13 @@ t_end = 0.6
             f"{n_win} of the model's {n} DOFs") in out.splitlines()
     assert any(ln.startswith("contact force of a wheel (kN): min ") and
                ln.endswith(", over 4 wheelsets") for ln in out.splitlines())
+
+
+def test_run_says_so_when_no_wheelset_reached_the_assessment_window() -> None:
+    """A run too short for the train to reach the bridge: no 'min nan ... max nan' line."""
+    code, out = _run(["run", "default", "--set", "solver.t_end=0.05"])
+    assert code == 0, out
+    assert ("contact force: no wheelset was in the assessment window (x = 20 .. 136 m) during "
+            "the run; a longer run (solver.t_end) or another output.assessment"
+            ) in out.splitlines()
+    assert "nan" not in out.split("check ")[0]

@@ -170,6 +170,8 @@ def _progress(quiet: bool) -> tuple[Any, Any]:
 def format_summary(summary: dict[str, Any], per_wheel: bool = False) -> str:
     """The peaks of :meth:`Result.summary` as ``ttbs run`` prints them; ``per_wheel``: the
     contact forces are a wheel's (two rails), not a wheelset's."""
+    import numpy as np
+
     lines = []
     if summary["probes"]:
         wn = max([16] + [len(n) + 8 for n, p in summary["probes"].items()
@@ -185,7 +187,12 @@ def format_summary(summary: dict[str, Any], per_wheel: bool = False) -> str:
                          f"{p['displacement_max'] * 1e3:>15.4f}{p['acceleration_max_abs']:>18.4f}"
                          f"{en:>13.4f}")
     ws = summary["wheelsets"]
-    if ws:
+    if ws and not any(np.isfinite(w["contact_force_max"]) for w in ws.values()):
+        a, b = summary.get("assessment", (np.nan, np.nan))
+        lines.append(f"contact force: no wheelset was in the assessment window (x = {a:g} .. "
+                     f"{b:g} m) during the run; a longer run (solver.t_end) or another "
+                     "output.assessment")
+    elif ws:
         fmin = min(w["contact_force_min"] for w in ws.values())
         fmax = max(w["contact_force_max"] for w in ws.values())
         jmin = min(ws, key=lambda k: ws[k]["contact_force_min"])

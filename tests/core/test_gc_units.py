@@ -821,3 +821,14 @@ def test_a_resume_in_the_middle_of_a_block_changes_no_step(coupling) -> None:
     assert late.rate_work == pytest.approx(integ.rate_work - snap["rate_work"],
                                            rel=1e-12, abs=1e-12 * abs(integ.rate_work))
     assert late.rate_work != integ.rate_work
+
+
+def test_at_ratio_1_the_unconverged_warning_advises_the_tolerance() -> None:
+    """At ratio 1 a lower ratio is no cure: the warning names a larger solver.tol."""
+    integ = _integ("conserving", **{"solver.max_iter": 1, "solver.ratio": 1})
+    integ.s = integ.s.model_copy(update={"tol": 0.0})
+    with pytest.warns(UserWarning) as rec:
+        integ.run()
+    assert str(rec[-1].message).endswith(
+        "(the wheels on the interface): raise max_iter, or a larger solver.tol (at ratio 1 "
+        "what is left is round-off)")

@@ -603,7 +603,9 @@ class LagrangeMTS(MTSIntegrator):
                 f"{self.unconverged} of {self.n_windows} windows: the interface velocity of "
                 f"the '{self.scheme}' coupling did not reach solver.tol = {self.s.tol:g} in "
                 f"solver.max_iter = {self.s.max_iter} corrections (the wheels on the "
-                "interface): raise max_iter, or lower solver.ratio")
+                "interface): raise max_iter" + (", or lower solver.ratio" if self.m > 1 else
+                                                 ", or a larger solver.tol (at ratio 1 what "
+                                                 "is left is round-off)"))
         hist.cut(self.n_out + 1)
 
     def counters(self) -> dict[str, int]:
