@@ -249,6 +249,34 @@ def test_warning_for_a_track_window_that_holds_the_whole_track() -> None:
     assert len(_window_warnings(build_system(load_case(raw)))) == 1
 
 
+def test_warning_for_a_coarse_step_past_the_sleeper_mode_on_the_rail_cut() -> None:
+    """On the rail cut the sleepers are on the coarse side: their mode on the pad and ballast
+    springs, sqrt((k_pad + k_ballast) / m_sleeper) / 2 pi = 202.3 Hz on the default track,
+    bounds the coarse step as the bridge band does: DT = 5e-4 s is past 1 / (10 x 202.3 Hz)
+    = 4.94e-4 s, 4e-4 s is not; the bridge cut has the sleepers on the fine side."""
+    import math
+
+    from ttbs.checks import _step_warnings
+    from ttbs.model.system import build_system
+
+    def msgs(ratio, partition="rail"):
+        c = load_case("default").with_updates({"solver.method": "mts", "solver.ratio": ratio,
+                                               "solver.partition": partition})
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return _step_warnings(build_system(c))
+
+    t = load_case("default").track
+    f = math.sqrt((t.layers[0].k + t.layers[1].k) / t.layers[0].mass) / (2 * math.pi)
+    assert f"{f:.4g}" == "202.3"
+    assert msgs(5) == [
+        "the coarse step solver.ratio x solver.dt = 0.0005 s is longer than a tenth of the "
+        "period at 202.3 Hz (the sleeper mode, on the coarse side of the rail cut): lower "
+        "solver.ratio (or 'auto')"]
+    assert msgs(4) == []
+    assert msgs(5, "bridge") == []
+
+
 def test_warnings_for_mts_options_the_coupling_does_not_use() -> None:
     """An option away from its default where the coupling ignores it is named; at their
     defaults, or where they apply, nothing (the show-case output gives every key)."""

@@ -81,6 +81,15 @@ def _step_warnings(system: Any) -> list[str]:
             out.append(f"the coarse step solver.ratio x solver.dt = {DT:g} s is longer than a "
                        f"tenth of the period at {f_bridge:.4g} Hz (the bridge band of EN "
                        "1991-2): lower solver.ratio (or 'auto')")
+    if s.method == "mts" and s.partition == "rail":  # the sleepers are on the coarse side
+        from ttbs.integrate.steps import sleeper_frequency
+
+        f_s = sleeper_frequency(case)
+        DT = dt * int(s.ratio)
+        if f_s > f_bridge and DT > 1.001 / (10 * f_s):
+            out.append(f"the coarse step solver.ratio x solver.dt = {DT:g} s is longer than a "
+                       f"tenth of the period at {f_s:.4g} Hz (the sleeper mode, on the coarse "
+                       "side of the rail cut): lower solver.ratio (or 'auto')")
     n_steps = system.t_end / dt
     if case.output.every >= n_steps:
         out.append(f"output.every = {case.output.every} is not less than the run's "
