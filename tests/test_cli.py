@@ -140,7 +140,7 @@ spans = [32.0]
 mass_includes_track = false
 section = { E = 3.45e10, G = 1.44e10, A = 8.89, Iy = 10.95, Iz = 95.0, J = 24.0, mass = 33900.0 }
 [solver]
-t_end = 0.6
+t_end = 0.9
 """)
     out_nc = tmp_path / "w.nc"
     code, out = _run(["run", str(p), "-o", str(out_nc)])
