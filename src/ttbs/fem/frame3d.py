@@ -43,6 +43,8 @@ References
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -51,6 +53,7 @@ __all__ = [
     "Frame3D",
     "Truss",
     "cable_matrices",
+    "default_mass_polar",
     "ernst_modulus",
     "frame_interpolation",
     "frame_matrices",
@@ -76,6 +79,13 @@ _S_XZ = np.array([1.0, -1.0, 1.0, -1.0])
 # --------------------------------------------------------------------------------------------
 # helpers
 # --------------------------------------------------------------------------------------------
+
+
+def default_mass_polar(mass: Any, Iy: Any, Iz: Any, A: Any) -> Any:
+    """The polar mass moment per metre of a section whose mass is spread as its area is:
+    ``mass (Iy + Iz) / A`` (kg m^2/m; scalars or arrays): the default of every frame, girder
+    and pier section that gives none."""
+    return mass * (Iy + Iz) / A
 
 
 def skew(r: ArrayLike) -> _FArr:

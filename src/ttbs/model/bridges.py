@@ -245,7 +245,7 @@ def girder3d_bridge(b: Girder3DBridge, x_start: float) -> Substructure:
     bridge (``stations``).
     """
     from ttbs.case import Section3D
-    from ttbs.fem.frame3d import frame_matrices
+    from ttbs.fem.frame3d import default_mass_polar, frame_matrices
 
     elastic = b.bearing_stiffness is not None
     if len(b.bearings) < 2:
@@ -278,11 +278,11 @@ def girder3d_bridge(b: Girder3DBridge, x_start: float) -> Substructure:
     ed = table.element_dofs(pairs, six)
     # mass_polar given nowhere (a section's None is NaN here): mass (Iy + Iz) / A of each
     # element's own values, as for piers and frame sections
-    v["mass_polar"] = np.where(np.isnan(v["mass_polar"]), v["mass"] * (v["Iy"] + v["Iz"])
-                               / v["A"], v["mass_polar"])
+    v["mass_polar"] = np.where(np.isnan(v["mass_polar"]), default_mass_polar(
+        v["mass"], v["Iy"], v["Iz"], v["A"]), v["mass_polar"])
     for sec in secs:
         if sec["mass_polar"] is None:
-            sec["mass_polar"] = sec["mass"] * (sec["Iy"] + sec["Iz"]) / sec["A"]
+            sec["mass_polar"] = default_mass_polar(sec["mass"], sec["Iy"], sec["Iz"], sec["A"])
     if b.stations:
         K, M = frame_matrices(x1, x2, [0.0, 0.0, 1.0], v["E"], v["G"], v["A"], v["Iy"],
                               v["Iz"], v["J"], v["mass"], v["mass_polar"])
@@ -301,7 +301,8 @@ def girder3d_bridge(b: Girder3DBridge, x_start: float) -> Substructure:
         p = b.piers
         assert p is not None
         pe = np.column_stack([nodes[:-1], nodes[1:]])
-        mp = p.mass_polar if p.mass_polar is not None else p.mass * (p.Iy + p.Iz) / p.A
+        mp = p.mass_polar if p.mass_polar is not None else default_mass_polar(p.mass, p.Iy,
+                                                                              p.Iz, p.A)
         K, M = frame_matrices(table.xyz[pe[:, 0]], table.xyz[pe[:, 1]], [1.0, 0.0, 0.0], p.E,
                               p.G, p.A, p.Iy, p.Iz, p.J, p.mass, mp)
         pd = table.element_dofs(pe, six)

@@ -580,8 +580,8 @@ def _build(
         for p in keys:
             d[p] = np.array([e[3][p] for e in es], dtype=float)
         if kind == "beam":
-            d["mass_polar"] = np.array([e[3].get("mass_polar", e[3]["mass"] * (
-                e[3]["Iy"] + e[3]["Iz"]) / e[3]["A"]) for e in es], dtype=float)
+            d["mass_polar"] = np.array([e[3].get("mass_polar", frame3d.default_mass_polar(
+                e[3]["mass"], e[3]["Iy"], e[3]["Iz"], e[3]["A"])) for e in es], dtype=float)
             v = np.zeros((len(es), 3))
             for j, e in enumerate(es):
                 ex = xyz[e[2]] - xyz[e[1]]
