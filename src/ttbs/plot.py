@@ -201,7 +201,7 @@ def _sweep_axes_common(peaks: xr.Dataset, axes: list, colors: list, vmin: float,
     dotted vertical lines in its colour; ``label_axis`` gets their ``n`` at its top."""
     if "resonance_speed_kmh" not in peaks:
         return
-    pad = 0.015 * (vmax - vmin if vmax > vmin else 1.0)
+    pad = _resonance_pad(vmin, vmax)
     labelled: list[float] = []
     for (idx, _), color in zip(_combos(peaks), colors, strict=True):
         res = np.atleast_1d(peaks["resonance_speed_kmh"].values[idx])
@@ -392,6 +392,11 @@ def _sweep_title(peaks: xr.Dataset) -> str:
     return title
 
 
+def _resonance_pad(vmin: float, vmax: float) -> float:
+    """km/h beyond the swept speeds within which a resonance speed is still drawn."""
+    return 0.015 * (vmax - vmin if vmax > vmin else 1.0)
+
+
 def _resonances_in_range(peaks: xr.Dataset) -> bool:
     """Whether a resonance speed of the sweep (``3.6 f1 d / n``) falls within its speeds, as
     :func:`_sweep_axes_common` draws them (a margin of 1.5 % of the range)."""
@@ -399,7 +404,7 @@ def _resonances_in_range(peaks: xr.Dataset) -> bool:
         return False
     v = peaks["speed_kmh"].values
     vmin, vmax = float(np.nanmin(v)), float(np.nanmax(v))
-    pad = 0.015 * (vmax - vmin if vmax > vmin else 1.0)
+    pad = _resonance_pad(vmin, vmax)
     res = np.asarray(peaks["resonance_speed_kmh"].values, dtype=float)
     return bool(np.any(np.isfinite(res) & (res >= vmin - pad) & (res <= vmax + pad)))
 

@@ -84,13 +84,9 @@ def probe_table(system: System) -> list[tuple[str, float, str, float, str]]:
     if case.output.probes:
         return [(p.name, p.x, p.on, p.y, p.component) for p in case.output.probes]
     out: list[tuple[str, float, str, float, str]] = []
-    b = case.bridge
-    if isinstance(b, BeamBridge | Girder3DBridge):
-        x0 = case.bridge_start
-        mids = []
-        for span in b.spans:
-            mids.append(x0 + span / 2)
-            x0 += span
+    own = own_spans(case)
+    if own is not None:
+        mids = [x0 + span / 2 for x0, span in own]
     else:
         mids = [0.5 * (a + e) for a, e in line_segments(system.structure.lines["bridge"])]
     for i, x in enumerate(mids):
@@ -242,21 +238,28 @@ def deck_records(system: System) -> DeckRecords | None:
                        end_op=_rows(col, parts_end), segments=_spans(system, deck))
 
 
+def own_spans(case: Any) -> list[tuple[float, float]] | None:
+    """``(x_start, length)`` of each span of a ``beam`` or ``girder3d`` bridge, from the bridge
+    start (its supports are where they end, held rigidly, on elastic bearings or on piers);
+    ``None`` for other bridges, whose spans only their deck line tells."""
+    b = case.bridge
+    if not isinstance(b, BeamBridge | Girder3DBridge):
+        return None
+    x0, out = case.bridge_start, []
+    for span in b.spans:
+        out.append((x0, span))
+        x0 += span
+    return out
+
+
 def _spans(system: System, deck: Any) -> list[tuple[float, float]]:
     """The deck's spans ``(x_start, x_end)``, which the deflection check's ``L`` is: a
-    ``beam`` or ``girder3d`` bridge's own ``spans`` (its supports are where they end, held
-    rigidly, on elastic bearings or on piers); any other deck's segments between the nodes
-    held vertically (:func:`ttbs.fem.lines.line_segments`)."""
-    from ttbs.case import BeamBridge, Girder3DBridge
-
-    case = system.case
-    if isinstance(case.bridge, BeamBridge | Girder3DBridge):
-        x, out = float(case.bridge_start), []
-        for span in case.bridge.spans:
-            out.append((x, x + float(span)))
-            x += float(span)
-        return out
-    return line_segments(deck)
+    ``beam`` or ``girder3d`` bridge's own (:func:`own_spans`); any other deck's segments
+    between the nodes held vertically (:func:`ttbs.fem.lines.line_segments`)."""
+    own = own_spans(system.case)
+    if own is None:
+        return line_segments(deck)
+    return [(float(x0), float(x0 + span)) for x0, span in own]
 
 
 def lowpass(x: NDArray[np.float64], dt: float, cutoff: float, order: int = 4
